@@ -1,0 +1,70 @@
+"""H-polytopes ``{x : A x ≤ b}``: the one set representation shared by every module.
+
+Only data and cheap NumPy operations live here; operations that need an LP or a vertex/facet
+conversion live in :mod:`stmpc.geometry.ops` (HiGHS, pycddlib).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True, eq=False)
+class HPolytope:
+    """The polyhedron ``{x ∈ Rⁿ : A x ≤ b}``; ``A`` has shape ``(m, n)``, ``b`` shape ``(m,)``.
+
+    Compact in every use the project makes of it (X, U, W, beliefs, feasible sets are bounded).
+    """
+
+    A: np.ndarray
+    b: np.ndarray
+
+    def __post_init__(self) -> None:
+        A = np.atleast_2d(np.asarray(self.A, dtype=float))
+        b = np.asarray(self.b, dtype=float).reshape(-1)
+        if A.shape[0] != b.shape[0]:
+            raise ValueError(f"HPolytope: A has {A.shape[0]} rows but b has {b.shape[0]}")
+        object.__setattr__(self, "A", A)
+        object.__setattr__(self, "b", b)
+
+    @property
+    def dim(self) -> int:
+        """Ambient dimension ``n``."""
+        return self.A.shape[1]
+
+    @property
+    def n_constraints(self) -> int:
+        """Number of inequalities ``m``."""
+        return self.A.shape[0]
+
+    @classmethod
+    def box(cls, lower: np.ndarray, upper: np.ndarray) -> HPolytope:
+        """The box ``{x : lower ≤ x ≤ upper}``."""
+        lower = np.asarray(lower, dtype=float).reshape(-1)
+        upper = np.asarray(upper, dtype=float).reshape(-1)
+        n = lower.size
+        eye = np.eye(n)
+        return cls(np.vstack([eye, -eye]), np.concatenate([upper, -lower]))
+
+    @classmethod
+    def whole_space(cls, n: int) -> HPolytope:
+        """``Rⁿ`` (no constraint)."""
+        return cls(np.zeros((0, n)), np.zeros(0))
+
+    def contains(self, x: np.ndarray, tol: float = 1e-9) -> np.ndarray | bool:
+        """Whether ``A x ≤ b + tol`` for points ``x`` of shape ``(n,)`` or ``(k, n)``."""
+        x = np.asarray(x, dtype=float)
+        if self.n_constraints == 0:
+            return np.ones(x.shape[:-1], dtype=bool) if x.ndim > 1 else True
+        slack = x @ self.A.T - self.b
+        return np.all(slack <= tol, axis=-1)
+
+    def intersect(self, other: HPolytope) -> HPolytope:
+        """``self ∩ other`` (stacked inequalities, no redundancy removal)."""
+        return HPolytope(np.vstack([self.A, other.A]), np.concatenate([self.b, other.b]))
+
+    def to_dict(self) -> dict[str, list]:
+        """JSON-friendly ``{"A": …, "b": …}``."""
+        return {"A": self.A.tolist(), "b": self.b.tolist()}
