@@ -1,0 +1,374 @@
+"""The ``stmpc`` command line (``stmpc …`` or ``python -m stmpc …``).
+
+Sub-commands:
+
+* ``stmpc check SCENARIO.toml`` — validate a scenario file and summarise it (states, sets,
+  the task's normal form with the windows of its sub-tasks, remaining sets, settings).
+* ``stmpc plan SCENARIO.toml`` — solve Problem 1 (paper §III, DESIGN.md §2) once, at instant
+  ``t`` from the scenario's ``x0``, and print cost, robustness, solve time, status and inputs.
+
+Each sub-command is one ``_add_<name>_parser(subparsers)`` + ``_cmd_<name>(args) -> int`` pair,
+registered in :data:`_COMMANDS`. Exit codes: 0 success, 1 an infeasible Problem 1, 2 a usage
+error or any :class:`~stmpc.errors.StmpcError` (message on stderr, no traceback).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from stmpc import __version__
+from stmpc.errors import StmpcError
+from stmpc.geometry.polytope import HPolytope
+
+EXIT_OK = 0
+EXIT_INFEASIBLE = 1
+EXIT_ERROR = 2
+
+_DESCRIPTION = """\
+Self-triggered model predictive control under signal temporal logic (STL) tasks.
+
+A scenario file (TOML) describes the linear system x+ = A x + B u + w, the sets X, U, W, the
+task, the cost and the controller settings; see README.md for the format."""
+
+_EPILOG = """\
+examples:
+  stmpc check scenarios/drone.toml
+  stmpc plan scenarios/drone.toml
+  stmpc plan scenarios/drone.toml --K 0.3 --json
+
+exit codes: 0 success, 1 Problem 1 infeasible, 2 usage or scenario error"""
+
+
+# --------------------------------------------------------------------------- entry point
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line with ``argv`` (default ``sys.argv[1:]``); return the exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help(sys.stderr)
+        return EXIT_ERROR
+    try:
+        return args.handler(args)
+    except StmpcError as exc:
+        print(f"stmpc {args.command}: error: {exc}", file=sys.stderr)
+        return EXIT_ERROR
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser with every sub-command of :data:`_COMMANDS` registered."""
+    parser = argparse.ArgumentParser(
+        prog="stmpc", description=_DESCRIPTION, epilog=_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("--version", action="version", version=f"stmpc {__version__}")
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for add in _COMMANDS:
+        add(subparsers)
+    return parser
+
+
+def _subparser(subparsers: Any, name: str, summary: str, description: str, epilog: str
+               ) -> argparse.ArgumentParser:
+    return subparsers.add_parser(
+        name, help=summary, description=description, epilog=epilog,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+
+
+# --------------------------------------------------------------------------- check
+def _add_check_parser(subparsers: Any) -> None:
+    parser = _subparser(
+        subparsers, "check", "validate a scenario file and summarise it",
+        "Validate a scenario file (every key, shape, set and the task) and print a summary:\n"
+        "states, inputs, sets, the task's normal form with the window of every sub-task, and\n"
+        "how many remaining sets (paper Def. 1) occur over the horizon.",
+        "examples:\n  stmpc check scenarios/drone.toml\n  stmpc check scenarios/planar.toml",
+    )
+    parser.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="scenario file")
+    parser.set_defaults(handler=_cmd_check)
+
+
+def _cmd_check(args: argparse.Namespace) -> int:
+    from stmpc.experiments.scenario_file import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    print(format_summary(scenario, str(args.scenario)))
+    return EXIT_OK
+
+
+def format_summary(scenario: Any, source: str = "") -> str:
+    """A human summary of a :class:`~stmpc.experiments.scenario.Scenario` (``stmpc check``)."""
+    system, form = scenario.system, scenario.normal_form
+    lines = [f"scenario   {scenario.name}" + (f"  ({source})" if source else "")]
+    description = scenario.source.get("description") if scenario.source else None
+    if description:
+        lines.append(f"           {description}")
+    lines += [
+        f"states     {', '.join(system.state_names)}  (n = {system.n})",
+        f"inputs     {', '.join(system.input_names)}  (m = {system.m})",
+        f"x0         {_vector_text(scenario.x0)}",
+        f"X          {_set_text(scenario.X, system.state_names)}",
+        f"U          {_set_text(scenario.U, system.input_names)}",
+        f"W          {_set_text(scenario.W, system.state_names)}",
+        f"horizon    T = {scenario.horizon}",
+        f"task       {scenario.task.text or scenario.task}",
+        f"cost       {_cost_text(scenario.cost)}",
+        f"normal form: {len(form.subtasks)} sub-tasks",
+    ]
+    for i, sub in enumerate(form.subtasks):
+        if sub.kind == "G":
+            body = f"G  [{sub.a}, {sub.b}]  {formula_text(sub.keep)}"
+        else:
+            keep, reach = formula_text(sub.keep), formula_text(sub.reach)
+            body = f"U' [{sub.a}, {sub.b}]  ({keep}) U' ({reach})"
+        lines.append(f"  {i}  {body}    (from task part {sub.source})")
+    counts = [len(form.remaining_sets(t)) for t in range(scenario.horizon + 1)]
+    lines.append(
+        f"remaining sets: {sum(counts)} over t = 0..{scenario.horizon} "
+        f"(at most {max(counts)} at one instant)"
+    )
+    c, s = scenario.controller, scenario.simulation
+    lines.append(
+        f"controller K = {c.K:g}, T_max = {c.T_max}, robust first step "
+        f"{'on' if c.robust_first_step else 'off'}, solver {c.solver}, "
+        f"time limit {c.time_limit:g} s, gap {c.gap:g}"
+    )
+    lines.append(f"simulation {s.runs} runs, {s.disturbance} disturbances, seed {s.seed}")
+    if scenario.regions:
+        lines.append("regions    " + "; ".join(f"{k} = {v}" for k, v in scenario.regions.items()))
+    return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------- plan
+def _add_plan_parser(subparsers: Any) -> None:
+    parser = _subparser(
+        subparsers, "plan", "solve Problem 1 once and print the plan",
+        "Solve Problem 1 (minimum cost subject to robustness >= K of the remaining task,\n"
+        "u in U, x in X) at instant t from the scenario's x0. The pending sub-tasks are all\n"
+        "those whose window has not ended before t. Prints cost, robustness, solve time,\n"
+        "status and the planned inputs with the nominal states.",
+        "examples:\n"
+        "  stmpc plan scenarios/drone.toml\n"
+        "  stmpc plan scenarios/drone.toml --K 0.3 --solver scip\n"
+        "  stmpc plan scenarios/planar.toml --json > plan.json\n\n"
+        "exit codes: 0 solved, 1 infeasible (the largest reachable robustness is printed),\n"
+        "2 usage or scenario error",
+    )
+    parser.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="scenario file")
+    parser.add_argument("--K", type=_nonnegative, default=None,
+                        help="robustness threshold (default: controller.K of the scenario)")
+    parser.add_argument("--t", type=_nonnegative_int, default=0,
+                        help="instant to plan at, 0 <= t < T (default 0)")
+    parser.add_argument("--solver", choices=("auto", "bnb", "scip"), default=None,
+                        help="auto (default from the scenario), bnb (structured branch and "
+                             "bound, quadratic costs) or scip (mixed-integer program)")
+    parser.add_argument("--time-limit", type=_positive, default=None, metavar="S",
+                        help="solver time limit in seconds (default: controller.time_limit)")
+    parser.add_argument("--json", action="store_true", help="print the result as JSON")
+    parser.set_defaults(handler=_cmd_plan)
+
+
+def _cmd_plan(args: argparse.Namespace) -> int:
+    from stmpc.experiments.scenario_file import load_scenario
+    from stmpc.planning import PlannerSettings, plan
+
+    scenario = load_scenario(args.scenario)
+    t = args.t
+    if t >= scenario.horizon:
+        raise StmpcError(
+            f"--t {t} is not an instant to plan at: need 0 <= t < T = {scenario.horizon}"
+        )
+    K = scenario.controller.K if args.K is None else args.K
+    form = scenario.normal_form
+    indices = form.all_indices - form.before(t)
+    settings = PlannerSettings(
+        solver=args.solver or scenario.controller.solver,
+        time_limit=scenario.controller.time_limit if args.time_limit is None else args.time_limit,
+        gap=scenario.controller.gap,
+    )
+    result = plan(scenario, t, scenario.x0, indices, K, settings=settings)
+    if args.json:
+        print(json.dumps(plan_record(scenario, result, t, K, indices), indent=2))
+    else:
+        print(format_plan(scenario, result, t, K, indices, str(args.scenario)))
+    return EXIT_OK if result.feasible else EXIT_INFEASIBLE
+
+
+def plan_record(scenario: Any, result: Any, t: int, K: float, indices: frozenset[int]
+                ) -> dict[str, Any]:
+    """A JSON-ready record of one Problem 1 solve (non-finite numbers become ``null``)."""
+    return {
+        "scenario": scenario.name,
+        "t": t,
+        "K": K,
+        "x": _json_value(scenario.x0),
+        "indices": sorted(indices),
+        "status": result.status,
+        "feasible": bool(result.feasible),
+        "cost": _json_value(result.cost),
+        "robustness": _json_value(result.robustness),
+        "margin_robustness": _json_value(result.margin_robustness),
+        "max_robustness": _json_value(result.max_robustness),
+        "solve_time": _json_value(result.solve_time),
+        "solver": result.solver,
+        "nodes": _json_value(result.nodes),
+        "gap": _json_value(result.gap),
+        "message": result.message,
+        "state_names": list(scenario.state_names),
+        "input_names": list(scenario.system.input_names),
+        "inputs": _json_value(result.inputs),
+        "states": _json_value(result.states),
+    }
+
+
+def format_plan(scenario: Any, result: Any, t: int, K: float, indices: frozenset[int],
+                source: str = "") -> str:
+    """The human report of one Problem 1 solve (``stmpc plan``)."""
+    lines = [
+        f"scenario    {scenario.name}" + (f"  ({source})" if source else ""),
+        f"problem     Problem 1 at t = {t} from x = {_vector_text(scenario.x0)}, K = {K:g}, "
+        f"pending sub-tasks {sorted(indices)}",
+        f"status      {result.status}" + (f"  ({result.message})" if result.message else ""),
+        f"solver      {result.solver}, {result.solve_time * 1e3:.1f} ms, {result.nodes} nodes, "
+        f"gap {_number(result.gap)}",
+    ]
+    if not result.feasible:
+        lines.append(
+            f"infeasible  no input sequence reaches robustness {K:g}; the largest reachable "
+            f"robustness is {_number(result.max_robustness)}"
+        )
+        return "\n".join(lines)
+    lines += [
+        f"cost        {_number(result.cost)}",
+        f"robustness  {_number(result.robustness)} (from t + 1 on: "
+        f"{_number(result.margin_robustness)})",
+        "",
+        _trajectory_table(scenario, result, t),
+    ]
+    return "\n".join(lines)
+
+
+def _trajectory_table(scenario: Any, result: Any, t: int) -> str:
+    inputs = np.asarray(result.inputs, dtype=float).reshape(-1, scenario.system.m)
+    states = np.asarray(result.states, dtype=float).reshape(-1, scenario.system.n)
+    header = ["t", *scenario.system.input_names, *scenario.state_names]
+    rows = []
+    for k in range(states.shape[0]):
+        u = [f"{v:.4f}" for v in inputs[k]] if k < inputs.shape[0] else ["-"] * inputs.shape[1]
+        rows.append([str(t + k), *u, *(f"{v:.4f}" for v in states[k])])
+    widths = [max(len(h), *(len(r[j]) for r in rows)) for j, h in enumerate(header)]
+    out = ["  ".join(h.rjust(w) for h, w in zip(header, widths, strict=True))]
+    out += ["  ".join(c.rjust(w) for c, w in zip(r, widths, strict=True)) for r in rows]
+    return "\n".join(out)
+
+
+# --------------------------------------------------------------------------- registry
+_COMMANDS: tuple[Callable[[Any], None], ...] = (_add_check_parser, _add_plan_parser)
+
+
+# --------------------------------------------------------------------------- helpers
+def formula_text(formula: Any) -> str:
+    """Readable text of a state formula (predicates by their source text)."""
+    from stmpc.spec.ast import And, Not, Or, Predicate, TrueFormula
+
+    if formula is None or isinstance(formula, TrueFormula):
+        return "true"
+    if isinstance(formula, Predicate):
+        return formula.text or f"{formula.coeffs}·x >= {formula.bound:g}"
+    if isinstance(formula, Not):
+        return f"!({formula_text(formula.child)})"
+    joiner = " & " if isinstance(formula, And) else " | "
+    if isinstance(formula, (And, Or)):
+        return joiner.join(
+            f"({formula_text(c)})" if isinstance(c, (And, Or)) else formula_text(c)
+            for c in formula.children
+        )
+    return str(formula)
+
+
+def _set_text(poly: HPolytope, names: Sequence[str]) -> str:
+    bounds = _box_bounds(poly)
+    if bounds is None:
+        return f"polytope with {poly.n_constraints} constraints in R^{poly.dim}"
+    lower, upper = bounds
+    return "box " + " x ".join(
+        f"[{lo:g}, {hi:g}]" for lo, hi in zip(lower, upper, strict=True)
+    ) + f"  ({', '.join(names)})"
+
+
+def _box_bounds(poly: HPolytope) -> tuple[np.ndarray, np.ndarray] | None:
+    """``(lower, upper)`` when ``poly`` has exactly the rows of :meth:`HPolytope.box`."""
+    n = poly.dim
+    if poly.A.shape != (2 * n, n) or not np.array_equal(poly.A, np.vstack([np.eye(n), -np.eye(n)])):
+        return None
+    return -poly.b[n:], poly.b[:n]
+
+
+def _cost_text(cost: Any) -> str:
+    if cost.kind == "quadratic":
+        return "quadratic, sum_k u_k' R u_k" + (" (R = I)" if cost.R is None else
+                                                f" (R = {np.asarray(cost.R).tolist()})")
+    return "l1, sum_k r . |u_k|" + ("" if cost.weights is None else
+                                    f" (r = {np.asarray(cost.weights).tolist()})")
+
+
+def _vector_text(v: Any) -> str:
+    return "[" + ", ".join(f"{x:g}" for x in np.asarray(v, dtype=float).reshape(-1)) + "]"
+
+
+def _number(value: Any) -> str:
+    if value is None:
+        return "-"
+    value = float(value)
+    return f"{value:.6f}" if math.isfinite(value) else str(value)
+
+
+def _json_value(value: Any) -> Any:
+    if value is None:
+        return None
+    if isinstance(value, np.ndarray):
+        return [_json_value(v) for v in value.tolist()]
+    if isinstance(value, (list, tuple)):
+        return [_json_value(v) for v in value]
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return float(value) if math.isfinite(value) else None
+    return value
+
+
+def _nonnegative(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(value) or value < 0:
+        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text!r}")
+    return value
+
+
+def _positive(text: str) -> float:
+    value = _nonnegative(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}")
+    return value
+
+
+def _nonnegative_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}")
+    return value
