@@ -80,10 +80,22 @@ class NormalForm:
             raise ValueError(f"sub-task {i} is a G; it has no reach region")
         return region_of(sub.reach, self.dim)
 
+    def witness_formula(self, i: int) -> StateFormula:
+        """``φ1 ∧ φ2`` of a U' sub-task: what the state must satisfy at the witness instant."""
+        sub = self.subtasks[i]
+        if sub.kind != "U":
+            raise ValueError(f"sub-task {i} is a G; it has no witness")
+        return And((sub.keep, sub.reach))
+
     def witness_region(self, i: int) -> Region:
         """``H¹_i ∩ H²_i``: where a pending U' is satisfied (the update drops it there)."""
-        sub = self.subtasks[i]
-        return region_of(And((sub.keep, sub.reach)), self.dim)
+        return region_of(self.witness_formula(i), self.dim)
+
+    def expiring(self, indices: frozenset[int], t: int) -> frozenset[int]:
+        """G indices of ``indices`` whose window ends at ``t`` (``update_t`` drops them)."""
+        return frozenset(
+            i for i in indices if self.subtasks[i].kind == "G" and self.subtasks[i].b == t
+        )
 
     # ----------------------------------------------------------------- index sets
     @cached_property

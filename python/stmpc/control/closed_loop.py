@@ -1,0 +1,256 @@
+"""Algorithm 1: the self-triggered closed loop, and the periodic and open-loop baselines.
+
+At a trigger instant ``t_s`` the controller observes ``x``, refines its belief, solves
+Problem 1 for the remaining set, runs the trigger-time procedure and applies
+``u*_{t_s : t_s+τ−1}`` open loop until ``t_s + τ`` (paper Alg. 1). Settled here (DESIGN.md §3):
+
+* §3.3 — Problem 1 infeasible: the event is recorded, the inputs maximising robustness are
+  applied for one step and the next instant is observed.
+* §3.4 — an observation in no predicted piece: recorded; the remaining set is recomputed from
+  the observed history (updates credited only at observed instants, which never declares a
+  sub-task done that may not be).
+* §3.6 — the current instant has margin 0 in Problem 1 (in the planner).
+* §3.7 — the robust first step (``ControllerSettings.robust_first_step``, on by default): the
+  first input must keep every successor inside one member of ``𝔛_{t_s+1}^{I'}``.
+* §3.8 — a sub-task that can no longer be met is recorded as a violation and dropped.
+
+``mode``: ``"self_triggered"`` (Algorithm 1), ``"periodic"`` (observe and re-solve at every
+instant) or ``"open_loop"`` (solve once at 0, never observe again).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from stmpc.control.plant import sample_disturbances
+from stmpc.control.results import Event, RunResult
+from stmpc.experiments.scenario import ControllerSettings, Scenario
+from stmpc.geometry import ops
+from stmpc.geometry.polytope import HPolytope
+from stmpc.planning import PlannerSettings, plan
+from stmpc.reach.backends import make_backend
+from stmpc.reach.belief import Belief, Piece, predict, refine
+from stmpc.reach.feasible_sets import FeasibleSets, load_or_compute
+from stmpc.reach.task_geometry import TaskGeometry
+from stmpc.semantics.robustness import task_robustness
+from stmpc.trigger.procedure import TriggerContext, trigger_time
+
+MODES = ("self_triggered", "periodic", "open_loop")
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    """How one run is simulated: the disturbance model and the run's seed."""
+
+    disturbance: str = "uniform"
+    seed: int = 0
+
+
+class SelfTriggeredController:
+    """Algorithm 1 for one scenario and one set of controller settings.
+
+    Construction computes (or loads from the cache) the robust feasible sets and prepares the
+    set backend; :meth:`run` then simulates closed-loop runs.
+    """
+
+    def __init__(self, scenario: Scenario, settings: ControllerSettings | None = None, *,
+                 backend: str = "python", feasible_sets: FeasibleSets | None = None,
+                 cache_dir: str | None = None, mode: str = "self_triggered"):
+        if mode not in MODES:
+            raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
+        self.scenario = scenario
+        self.settings = settings or scenario.controller
+        self.mode = mode
+        self.form = scenario.normal_form
+        self.geometry = TaskGeometry(self.form)
+        needs_sets = mode == "self_triggered" or self.settings.robust_first_step
+        if feasible_sets is None and needs_sets:
+            feasible_sets = load_or_compute(scenario, cache_dir)
+        self.feasible_sets = feasible_sets
+        system = scenario.system
+        self.backend = make_backend(backend, system.A, system.B, scenario.W)
+        self.context = (
+            TriggerContext(self.backend, self.geometry, feasible_sets, system.A, system.B,
+                           scenario.W)
+            if feasible_sets is not None else None
+        )
+        self.planner_settings = PlannerSettings(
+            solver=self.settings.solver, time_limit=self.settings.time_limit,
+            gap=self.settings.gap,
+        )
+        self._shrunk: dict[tuple[int, frozenset[int]], list[HPolytope]] = {}
+
+    # ----------------------------------------------------------------- pieces of a step
+    def robust_step_choices(self, t: int, x: np.ndarray, indices: frozenset[int]
+                            ) -> list[list[tuple[np.ndarray, np.ndarray]]] | None:
+        """DESIGN.md §3.7: ``∨_j (H_j B u ≤ h_j − h_W(H_j) − H_j A x)`` over the members
+        ``{y : H_j y ≤ h_j}`` of ``𝔛_{t+1}^{I'}``, ``I' = update_t(I, x)``; ``None`` when that
+        set is empty."""
+        nxt = self.form.update(indices, x, t)
+        key = (t + 1, nxt)
+        if key not in self._shrunk:
+            shrunk = [ops.pontryagin_difference(S, self.scenario.W)
+                      for S in self.feasible_sets.get(t + 1, nxt)]
+            self._shrunk[key] = [S for S in shrunk if not ops.is_empty(S)]
+        members = self._shrunk[key]
+        if not members:
+            return None
+        A, B = self.scenario.system.A, self.scenario.system.B
+        return [[(S.A @ B, S.b - S.A @ (A @ x)) for S in members]]
+
+    def lost_subtasks(self, t: int, x: np.ndarray, indices: frozenset[int]) -> list[int]:
+        """Sub-tasks of ``I`` that can no longer be met at ``t``: a deadline already passed, a G
+        or a pending U' whose hold-region the observed state has left (DESIGN.md §3.8)."""
+        lost = []
+        for i in sorted(indices):
+            sub = self.form.subtasks[i]
+            if sub.b < t:
+                lost.append(i)
+            elif sub.a <= t and not bool(self.form.keep_region(i).holds(x, tol=1e-9)):
+                lost.append(i)
+        return lost
+
+    def remaining_from_history(self, observed: dict[int, np.ndarray], t: int) -> frozenset[int]:
+        """DESIGN.md §3.4: the remaining set at ``t`` crediting updates only at observed instants
+        (expiring G windows end regardless)."""
+        indices = self.form.all_indices
+        for s in range(t):
+            if s in observed:
+                indices = self.form.update(indices, observed[s], s)
+            else:
+                indices = indices - self.form.expiring(indices, s)
+        return indices
+
+    # ----------------------------------------------------------------- one run
+    def run(self, options: RunOptions | None = None) -> RunResult:
+        """Simulate one closed-loop run from ``x0`` over ``0..T``."""
+        options = options or RunOptions(self.scenario.simulation.disturbance,
+                                        self.scenario.simulation.seed)
+        start = time.perf_counter()
+        scenario, form, settings = self.scenario, self.form, self.settings
+        T, system = form.horizon, scenario.system
+        rng = np.random.default_rng(options.seed)
+        disturbances = sample_disturbances(scenario.W, options.disturbance, T, rng)
+        x = np.asarray(scenario.x0, dtype=float)
+        states, inputs = [x], []
+        indices = form.all_indices
+        belief: Belief | None = None
+        observed: dict[int, np.ndarray] = {}
+        triggers: list[int] = []
+        events: list[Event] = []
+        plan_times: list[float] = []
+        trigger_compute: list[float] = []
+        reasons: list[str] = []
+        remaining: list[tuple[int, ...]] = []
+        t = 0
+        plan_result = None
+        while t < T:
+            triggers.append(t)
+            observed[t] = x
+            if belief is not None:
+                piece = refine(belief, x, self.backend)
+                if piece is None:
+                    indices = self.remaining_from_history(observed, t)
+                    events.append(Event(t, "outside_belief",
+                                        "observation in no predicted piece; remaining set "
+                                        f"recomputed from observations: {sorted(indices)}"))
+                else:
+                    indices = piece.indices
+            elif t > 0:  # periodic without a belief: every instant is observed
+                indices = self.form.update(indices, states[-2], t - 1)
+            for i in self.lost_subtasks(t, x, indices):
+                indices = indices - {i}
+                events.append(Event(t, "violation", f"sub-task {i} can no longer be met"))
+            remaining.append(tuple(sorted(indices)))
+            choices = ()
+            if settings.robust_first_step and self.feasible_sets is not None:
+                robust = self.robust_step_choices(t, x, indices)
+                if robust is None:
+                    events.append(Event(t, "robust_step_unavailable",
+                                        "next feasible set is empty"))
+                else:
+                    choices = robust
+            plan_result = plan(scenario, t, x, indices, settings.K,
+                               first_input_choices=choices, settings=self.planner_settings)
+            if not plan_result.feasible and choices:
+                events.append(Event(t, "robust_step_infeasible",
+                                    "Problem 1 with the robust first step: "
+                                    + plan_result.message))
+                plan_result = plan(scenario, t, x, indices, settings.K,
+                                   settings=self.planner_settings)
+            plan_times.append(plan_result.solve_time)
+            if plan_result.status == "time_limit":
+                events.append(Event(t, "time_limit", "solver time limit; incumbent used"))
+            feasible = plan_result.feasible
+            if not feasible:
+                kind = "infeasible" if plan_result.status == "infeasible" else (
+                    "solver_error" if plan_result.status == "error" else "no_solution")
+                events.append(Event(t, kind, plan_result.message))
+            planned = self._usable_inputs(plan_result, T - t)
+            tau, belief = self._interval(t, x, indices, planned, feasible, trigger_compute,
+                                         reasons)
+            for k in range(tau):
+                u = planned[k]
+                inputs.append(u)
+                x = system.step(x, u, disturbances[t + k])
+                states.append(x)
+            t += tau
+        states_arr = np.array(states)
+        inputs_arr = np.array(inputs).reshape(T, system.m)
+        rho = task_robustness(scenario.task, states_arr)
+        return RunResult(
+            seed=options.seed, mode=self.mode, states=states_arr, inputs=inputs_arr,
+            disturbances=disturbances, trigger_times=tuple(triggers),
+            cost=scenario.cost.evaluate(inputs_arr), robustness=float(rho),
+            events=tuple(events), plan_times=tuple(plan_times),
+            trigger_compute=tuple(trigger_compute), stop_reasons=tuple(reasons),
+            remaining_sets=tuple(remaining), wall_time=time.perf_counter() - start,
+        )
+
+    def _usable_inputs(self, result, steps: int) -> np.ndarray:
+        """The planned inputs, or the centre of ``U`` repeated when the solver gave none."""
+        m = self.scenario.system.m
+        inputs = np.asarray(result.inputs, dtype=float).reshape(-1, m) if result.inputs is not \
+            None else np.zeros((0, m))
+        if inputs.shape[0] >= steps and np.all(np.isfinite(inputs[:steps])):
+            return inputs[:steps]
+        lower, upper = ops.bounding_box(self.scenario.U)
+        return np.tile((lower + upper) / 2, (steps, 1))
+
+    def _interval(self, t: int, x: np.ndarray, indices: frozenset[int], planned: np.ndarray,
+                  feasible: bool, compute: list[float], reasons: list[str]
+                  ) -> tuple[int, Belief | None]:
+        """``τ`` and the predicted belief at ``t + τ`` for the current mode."""
+        T = self.form.horizon
+        if self.mode == "open_loop":
+            reasons.append("open_loop")
+            return T - t, None
+        if self.mode == "periodic" or not feasible:
+            reasons.append("periodic" if self.mode == "periodic" else "infeasible")
+            if self.context is None:
+                return 1, None
+            belief = predict((Piece.observed(x, indices),), t, planned[0], self.backend,
+                             self.geometry, self.scenario.W, self.scenario.system.B,
+                             self.scenario.system.A)
+            return 1, belief
+        result = trigger_time(t, x, indices, planned, self.context, self.settings.T_max, T)
+        compute.append(result.elapsed)
+        reasons.append(result.reason)
+        return result.tau, result.belief
+
+
+def run_many(scenario: Scenario, seeds: list[int], *, settings: ControllerSettings | None = None,
+             disturbance: str = "uniform", mode: str = "self_triggered", backend: str = "python",
+             cache_dir: str | None = None, progress=None) -> list[RunResult]:
+    """Runs for each seed with one controller (feasible sets computed or loaded once)."""
+    controller = SelfTriggeredController(scenario, settings, backend=backend, mode=mode,
+                                         cache_dir=cache_dir)
+    out = []
+    for seed in seeds:
+        out.append(controller.run(RunOptions(disturbance, seed)))
+        if progress is not None:
+            progress(1)
+    return out

@@ -1,0 +1,233 @@
+"""Robust feasible sets ``𝔛_t^I`` by backward recursion (paper Def. 2, DESIGN.md §3.1).
+
+For every instant ``t`` and every remaining set ``I`` that can occur::
+
+    𝔛_T^I = X ∩ C_T^I ∩ R_T(I → ∅)
+    𝔛_t^I = X ∩ C_t^I ∩ ⋃_{I'} ( R_t(I → I') ∩ ⋃_j RPre(S_j) ),   𝔛_{t+1}^{I'} = ⋃_j S_j
+
+where ``C_t^I`` are the constraints at ``t`` of the pending sub-formulae, ``R_t(I → I')`` the
+update cell where ``update_t(I, x) = I'`` (only remaining sets valid at ``t+1`` are kept: a U'
+whose deadline passes unmet leads nowhere) and
+``RPre(S) = {x : ∃u ∈ U, A x + B u ⊕ W ⊆ S}`` (exact for one polytope).
+
+Approximation direction: *inner*. ``⋃_j RPre(S_j) ⊆ RPre(⋃_j S_j)`` (a successor set that fits
+in the union but in no single member is not credited), members without interior are dropped,
+members contained in another are pruned (no change to the union). No convex hull of a union
+is ever taken and ``W`` enters every pre-image, so a state called safe is safe: from it a
+controller that observes the state at every instant and picks ``u`` keeping every successor
+inside one member of the next set completes the remaining task (closed-loop meaning,
+DESIGN.md §3.1). Witness instants of U' are never fixed in advance.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from stmpc.geometry import ops
+from stmpc.geometry.polytope import HPolytope
+from stmpc.reach.task_geometry import TaskGeometry
+
+CACHE_FORMAT = 1
+
+
+@dataclass
+class FeasibleSets:
+    """``𝔛_t^I`` for every ``(t, I)``, each a union of H-polytopes (its *members*).
+
+    ``members[(t, I)]`` is a tuple of polytopes; a missing key means the empty set.
+    """
+
+    horizon: int
+    members: dict[tuple[int, frozenset[int]], tuple[HPolytope, ...]]
+    model_hash: str = ""
+    compute_time: float = 0.0
+    from_cache: bool = False
+    stats: dict[str, float] = field(default_factory=dict)
+
+    def get(self, t: int, indices: frozenset[int]) -> tuple[HPolytope, ...]:
+        """Members of ``𝔛_t^I`` (``()`` when empty or ``I`` cannot occur at ``t``)."""
+        return self.members.get((t, frozenset(indices)), ())
+
+    def contains(self, t: int, indices: frozenset[int], x: np.ndarray, tol: float = 1e-9) -> bool:
+        """Whether ``x ∈ 𝔛_t^I``."""
+        return any(bool(p.contains(x, tol)) for p in self.get(t, indices))
+
+    @property
+    def n_polytopes(self) -> int:
+        """Total number of member polytopes over all ``(t, I)``."""
+        return sum(len(v) for v in self.members.values())
+
+    # ----------------------------------------------------------------- persistence
+    def to_json(self) -> dict:
+        """JSON-friendly form (exact floats: ``json`` writes ``repr``)."""
+        return {
+            "format": CACHE_FORMAT,
+            "model_hash": self.model_hash,
+            "horizon": self.horizon,
+            "compute_time": self.compute_time,
+            "sets": [
+                {"t": t, "I": sorted(indices), "members": [p.to_dict() for p in polys]}
+                for (t, indices), polys in sorted(
+                    self.members.items(), key=lambda kv: (kv[0][0], sorted(kv[0][1]))
+                )
+            ],
+        }
+
+    @classmethod
+    def from_json(cls, data: dict) -> FeasibleSets:
+        """Inverse of :meth:`to_json`; raises ``ValueError`` on a malformed document."""
+        if data.get("format") != CACHE_FORMAT:
+            raise ValueError(f"unknown feasible-set cache format {data.get('format')!r}")
+        members = {
+            (int(entry["t"]), frozenset(int(i) for i in entry["I"])): tuple(
+                HPolytope(np.array(m["A"], dtype=float).reshape(len(m["b"]), -1),
+                          np.array(m["b"], dtype=float))
+                for m in entry["members"]
+            )
+            for entry in data["sets"]
+        }
+        return cls(int(data["horizon"]), members, str(data["model_hash"]),
+                   float(data.get("compute_time", 0.0)))
+
+
+def compute_feasible_sets(scenario, progress: Callable[[int], None] | None = None) -> FeasibleSets:
+    """Run the backward recursion for ``scenario`` (a :class:`~stmpc.experiments.scenario.Scenario`).
+
+    ``progress(t)`` is called after each instant is done (``T`` down to ``0``).
+    """
+    start = time.perf_counter()
+    form = scenario.normal_form
+    geometry = TaskGeometry(form)
+    system, X, U, W = scenario.system, scenario.X, scenario.U, scenario.W
+    T = form.horizon
+    members: dict[tuple[int, frozenset[int]], tuple[HPolytope, ...]] = {}
+    preimages: dict[tuple[int, frozenset[int]], list[HPolytope]] = {}
+    n_rpre = 0
+
+    def preimages_of(t: int, indices: frozenset[int]) -> list[HPolytope]:
+        nonlocal n_rpre
+        key = (t, indices)
+        if key not in preimages:
+            out = []
+            for S in members.get(key, ()):
+                pre = ops.preimage_robust(S, system.A, system.B, U, W)
+                n_rpre += 1
+                if ops.has_interior(pre):
+                    out.append(pre)
+            preimages[key] = out
+        return preimages[key]
+
+    for t in range(T, -1, -1):
+        for indices in form.remaining_sets(t):
+            current = [ops.intersection(X, c) for c in geometry.current_constraints(indices, t)]
+            candidates: list[HPolytope] = []
+            for cell in geometry.update_cells(indices, t):
+                if not form.is_remaining_set(cell.outcome, t + 1):
+                    continue
+                if t == T:
+                    successors = [HPolytope.whole_space(form.dim)]
+                else:
+                    successors = preimages_of(t + 1, cell.outcome)
+                for base in current:
+                    here = ops.intersection(base, cell.polytope)
+                    if not ops.has_interior(here):
+                        continue
+                    for pre in successors:
+                        candidate = ops.intersection(here, pre)
+                        if ops.has_interior(candidate):
+                            candidates.append(ops.remove_redundancy(candidate))
+            kept = prune_contained(candidates)
+            if kept:
+                members[(t, indices)] = tuple(kept)
+        if progress is not None:
+            progress(t)
+    elapsed = time.perf_counter() - start
+    sets = FeasibleSets(T, members, scenario.model_hash(), elapsed)
+    sets.stats = {"preimages": float(n_rpre), "polytopes": float(sets.n_polytopes)}
+    return sets
+
+
+def prune_contained(polytopes: list[HPolytope]) -> list[HPolytope]:
+    """Drop every polytope contained in another of the list (the union is unchanged).
+
+    Of two equal polytopes the first is kept.
+    """
+    kept: list[HPolytope] = []
+    for k, p in enumerate(polytopes):
+        dominated = False
+        for j, q in enumerate(polytopes):
+            if j == k:
+                continue
+            if ops.is_subset(p, q) and (j < k or not ops.is_subset(q, p)):
+                dominated = True
+                break
+        if not dominated:
+            kept.append(p)
+    return kept
+
+
+# --------------------------------------------------------------------------- cache
+def default_cache_dir() -> Path:
+    """``$STMPC_CACHE_DIR`` if set, else ``~/.cache/stmpc``."""
+    env = os.environ.get("STMPC_CACHE_DIR")
+    return Path(env) if env else Path.home() / ".cache" / "stmpc"
+
+
+def _checksum(payload: bytes) -> str:
+    return hashlib.sha256(payload).hexdigest()
+
+
+def write_atomic(path: Path, payload: bytes) -> None:
+    """Write ``payload`` to ``path`` atomically (temp file in the same folder, fsync, rename)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            handle.write(payload)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def load_or_compute(scenario, cache_dir: Path | str | None = None, *, use_cache: bool = True,
+                    progress: Callable[[int], None] | None = None) -> FeasibleSets:
+    """The feasible sets of ``scenario``, from the disk cache when a valid entry exists.
+
+    The cache file is ``<cache_dir>/feasible-<model hash>.json`` holding the sets and a SHA-256
+    checksum of them; a file that does not parse, fails its checksum or belongs to another
+    model is ignored (and rewritten), never read as valid.
+    """
+    directory = Path(cache_dir) if cache_dir is not None else default_cache_dir()
+    model_hash = scenario.model_hash()
+    path = directory / f"feasible-{model_hash[:32]}.json"
+    if use_cache and path.exists():
+        try:
+            document = json.loads(path.read_text())
+            body = json.dumps(document["sets"], sort_keys=True).encode()
+            if document.get("checksum") == _checksum(body) and document["sets"][
+                "model_hash"
+            ] == model_hash:
+                sets = FeasibleSets.from_json(document["sets"])
+                sets.from_cache = True
+                return sets
+        except (ValueError, KeyError, TypeError):
+            pass
+    sets = compute_feasible_sets(scenario, progress=progress)
+    if use_cache:
+        body_doc = sets.to_json()
+        body = json.dumps(body_doc, sort_keys=True).encode()
+        write_atomic(path, json.dumps({"checksum": _checksum(body), "sets": body_doc}).encode())
+    return sets

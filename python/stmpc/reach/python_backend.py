@@ -1,0 +1,63 @@
+"""The default set backend: exact H-polytope operations in NumPy, HiGHS and pycddlib.
+
+Works in any state dimension and for any polytopic ``W`` (no box or 2-D assumption).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from stmpc.geometry import cover, ops
+from stmpc.geometry.polytope import HPolytope
+
+
+class PythonBackend:
+    """:class:`~stmpc.reach.backend.SetBackend` on exact polytope operations.
+
+    ``step`` maps a piece exactly: ``A P`` through the inverse of ``A`` when it is invertible
+    (otherwise through vertices), then the Minkowski sum with ``{B u} ⊕ W``.
+    """
+
+    name = "python"
+
+    def __init__(self, A: np.ndarray, B: np.ndarray, W: HPolytope, tol: float = 1e-9):
+        self.A = np.asarray(A, dtype=float)
+        self.B = np.asarray(B, dtype=float)
+        self.W = W
+        self.tol = tol
+
+    def step(self, piece: HPolytope, u: np.ndarray) -> HPolytope:
+        """``A P ⊕ {B u} ⊕ W`` (exact)."""
+        shift = self.B @ np.asarray(u, dtype=float).reshape(-1)
+        mapped = ops.affine_map(piece, self.A, shift)
+        return ops.minkowski_sum(mapped, self.W)
+
+    def split(self, piece: HPolytope, cells: Sequence[HPolytope]) -> list[HPolytope | None]:
+        """``P ∩ C_k`` for each cell, ``None`` where it has no interior."""
+        out: list[HPolytope | None] = []
+        for cell in cells:
+            part = ops.intersection(piece, cell)
+            out.append(part if ops.has_interior(part, tol=self.tol) else None)
+        return out
+
+    def has_interior(self, piece: HPolytope) -> bool:
+        """Chebyshev radius of ``P`` above the tolerance."""
+        return ops.has_interior(piece, tol=self.tol)
+
+    def is_empty(self, piece: HPolytope) -> bool:
+        """``P = ∅`` by an LP."""
+        return ops.is_empty(piece, tol=self.tol)
+
+    def is_covered(self, piece: HPolytope, members: Sequence[HPolytope]) -> bool:
+        """Region-difference cover test against the union of ``members``."""
+        return cover.is_covered(piece, members, tol=self.tol)
+
+    def intersection(self, first: HPolytope, second: HPolytope) -> HPolytope:
+        """Stacked inequalities of both."""
+        return ops.intersection(first, second)
+
+    def contains(self, piece: HPolytope, x: np.ndarray) -> bool:
+        """``A x ≤ b + 1e-7`` (observations carry floating-point error)."""
+        return bool(piece.contains(x, tol=1e-7))

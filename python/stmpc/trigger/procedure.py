@@ -1,0 +1,117 @@
+"""The trigger-time procedure (paper Proc. 1 and Problem 2, settled in DESIGN.md §2, §3.5).
+
+From the observed state at ``t_s`` the belief is predicted one step at a time with the planned
+inputs ``u*_{t_s+k−1}``, ``k = 1, …, min(T_max, T − t_s)``. The procedure stops at the first
+``k`` whose belief is not *safe* (some piece ``(P, I)`` with ``P ⊄ 𝔛_{t_s+k}^I``) and returns
+the last ``k`` whose belief was safe and *determinate* (pieces overlapping with nonempty
+interior give the same ``update`` there). ``τ ≥ 1`` always.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from itertools import combinations
+
+import numpy as np
+
+from stmpc.reach.backend import SetBackend
+from stmpc.reach.belief import Belief, Piece, predict
+from stmpc.reach.feasible_sets import FeasibleSets
+from stmpc.reach.task_geometry import TaskGeometry
+
+
+@dataclass(frozen=True, eq=False)
+class TriggerResult:
+    """Outcome of the trigger-time procedure at ``t_s``.
+
+    ``tau``: the trigger interval. ``belief``: the predicted belief at ``t_s + tau``.
+    ``reason``: why the search stopped — ``"T_max"``, ``"horizon"`` or ``"unsafe"`` (safety
+    failed at step ``unsafe_at``). ``indeterminate``: steps ``k`` that were safe but not
+    determinate. ``beliefs``: the predicted belief of every step examined.
+    """
+
+    tau: int
+    belief: Belief
+    reason: str
+    unsafe_at: int
+    indeterminate: tuple[int, ...]
+    beliefs: tuple[Belief, ...]
+    elapsed: float
+
+
+@dataclass(frozen=True, eq=False)
+class TriggerContext:
+    """What the procedure needs besides the observation: the model and the feasible sets."""
+
+    backend: SetBackend
+    geometry: TaskGeometry
+    feasible_sets: FeasibleSets
+    A: np.ndarray
+    B: np.ndarray
+    W: object
+
+
+def is_safe(belief: Sequence[Piece], t: int, context: TriggerContext) -> bool:
+    """Safety: every piece ``(P, I)`` lies inside ``𝔛_t^I`` (exact cover test)."""
+    for piece in belief:
+        members = context.feasible_sets.get(t, piece.indices)
+        if not members or not context.backend.is_covered(piece.polytope, members):
+            return False
+    return True
+
+
+def is_determinate(belief: Sequence[Piece], t: int, context: TriggerContext) -> bool:
+    """Determinacy: wherever two pieces with different remaining sets overlap with interior,
+    ``update_t`` gives the same result for both."""
+    backend, geometry = context.backend, context.geometry
+    for first, second in combinations(belief, 2):
+        if first.indices == second.indices:
+            continue
+        overlap = backend.intersection(first.polytope, second.polytope)
+        if not backend.has_interior(overlap):
+            continue
+        for cell_a in geometry.update_cells(first.indices, t):
+            for cell_b in geometry.update_cells(second.indices, t):
+                if cell_a.outcome == cell_b.outcome:
+                    continue
+                region = backend.intersection(
+                    backend.intersection(overlap, cell_a.polytope), cell_b.polytope
+                )
+                if backend.has_interior(region):
+                    return False
+    return True
+
+
+def trigger_time(t_s: int, x: np.ndarray, indices: frozenset[int], inputs: np.ndarray,
+                 context: TriggerContext, T_max: int, horizon: int) -> TriggerResult:
+    """Proc. 1: the largest ``τ ≤ min(T_max, T − t_s)`` whose predicted belief is safe and
+    determinate, with every earlier step safe; ``τ = 1`` when no step qualifies.
+
+    ``inputs`` are the planned ``u*_{t_s:T−1}``, shape ``(T − t_s, m)``.
+    """
+    start = time.perf_counter()
+    inputs = np.asarray(inputs, dtype=float).reshape(-1, context.B.shape[1])
+    steps = min(T_max, horizon - t_s)
+    belief: Belief = (Piece.observed(x, indices),)
+    beliefs: list[Belief] = []
+    tau, chosen = 0, None
+    reason = "T_max" if steps == T_max else "horizon"
+    unsafe_at = 0
+    indeterminate: list[int] = []
+    for k in range(1, steps + 1):
+        belief = predict(belief, t_s + k - 1, inputs[k - 1], context.backend, context.geometry,
+                         context.W, context.B, context.A)
+        beliefs.append(belief)
+        if not is_safe(belief, t_s + k, context):
+            reason, unsafe_at = "unsafe", k
+            break
+        if is_determinate(belief, t_s + k, context):
+            tau, chosen = k, belief
+        else:
+            indeterminate.append(k)
+    if tau == 0:
+        tau, chosen = 1, beliefs[0]
+    return TriggerResult(tau, chosen, reason, unsafe_at, tuple(indeterminate), tuple(beliefs),
+                         time.perf_counter() - start)
