@@ -251,3 +251,17 @@ def test_batches_match_single_trajectories():
     assert rem.tolist() == [remaining_robustness(FORM, frozenset({1, 2}), s[4:], 4) for s in states]
     with pytest.raises(ValueError, match=r"shape \(R, K\+1, n\)"):
         task_robustness_batch(DRONE, states[0])
+
+
+def test_shipped_drone_scenario_task_has_the_hand_worked_value(request):
+    # The task text of scenarios/drone.toml, as parsed, must be the task built above.
+    import importlib.util
+
+    if importlib.util.find_spec("stmpc.spec.parser") is None:
+        pytest.skip("the task parser (stmpc.spec.parser) is not available")
+    drone = request.getfixturevalue("drone")
+    states = drone_states(Z_B)
+    assert task_robustness(drone.task, states) == pytest.approx(0.5)
+    z = list(Z_B)
+    z[5] = 15.5
+    assert task_robustness(drone.task, drone_states(z)) == pytest.approx(-0.5)
