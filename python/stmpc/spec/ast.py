@@ -23,9 +23,32 @@ import numpy as np
 from stmpc.errors import SpecError
 
 
+# --------------------------------------------------------------------------- operators
+class _Operators:
+    """``&`` (∧, or a :class:`Task` of temporal parts), ``|`` (∨) and ``~`` (¬) on formulae;
+    the rules are in :mod:`stmpc.spec.builder`."""
+
+    __slots__ = ()
+
+    def __and__(self, other: object):
+        from stmpc.spec.builder import conjunction
+
+        return conjunction(self, other)
+
+    def __or__(self, other: object):
+        from stmpc.spec.builder import disjunction
+
+        return disjunction(self, other)
+
+    def __invert__(self):
+        from stmpc.spec.builder import negation
+
+        return negation(self)
+
+
 # --------------------------------------------------------------------------- state formulae
 @dataclass(frozen=True)
-class Predicate:
+class Predicate(_Operators):
     """Linear predicate ``μ(x) = coeffs·x − bound ≥ 0`` over the scenario's state vector.
 
     ``coeffs`` has one entry per state (in the order of the scenario's state names). The
@@ -47,26 +70,26 @@ class Predicate:
 
 
 @dataclass(frozen=True)
-class TrueFormula:
+class TrueFormula(_Operators):
     """The formula ``true`` (robustness +∞)."""
 
 
 @dataclass(frozen=True)
-class Not:
+class Not(_Operators):
     """Negation ``¬φ``: robustness ``−ρ_φ``."""
 
     child: StateFormula
 
 
 @dataclass(frozen=True)
-class And:
+class And(_Operators):
     """Conjunction ``φ1 ∧ … ∧ φk``: robustness is the minimum."""
 
     children: tuple[StateFormula, ...]
 
 
 @dataclass(frozen=True)
-class Or:
+class Or(_Operators):
     """Disjunction ``φ1 ∨ … ∨ φk`` (derived, ``¬(¬φ1 ∧ …)``): robustness is the maximum."""
 
     children: tuple[StateFormula, ...]
@@ -95,7 +118,7 @@ class Interval:
 
 
 @dataclass(frozen=True)
-class Eventually:
+class Eventually(_Operators):
     """``F[a,b] φ``: φ holds at some instant of ``[a, b]``."""
 
     interval: Interval
@@ -103,7 +126,7 @@ class Eventually:
 
 
 @dataclass(frozen=True)
-class Always:
+class Always(_Operators):
     """``G[a,b] φ``: φ holds at every instant of ``[a, b]``."""
 
     interval: Interval
@@ -111,7 +134,7 @@ class Always:
 
 
 @dataclass(frozen=True)
-class Until:
+class Until(_Operators):
     """``φ1 U[a,b] φ2``: φ2 at some ``t' ∈ [a, b]`` and φ1 at every instant of ``[0, t']``."""
 
     interval: Interval
@@ -120,7 +143,7 @@ class Until:
 
 
 @dataclass(frozen=True)
-class UntilPrime:
+class UntilPrime(_Operators):
     """``φ1 U'[a,b] φ2``: φ2 at some ``t' ∈ [a, b]`` and φ1 at every instant of ``[a, t']``.
 
     The witness instant ``t'`` is included, so both hold there (DESIGN.md §1).
@@ -135,7 +158,7 @@ TemporalFormula = Union[Eventually, Always, Until, UntilPrime]
 
 
 @dataclass(frozen=True)
-class Task:
+class Task(_Operators):
     """A task: the conjunction ``Φ_1 ∧ … ∧ Φ_N`` of temporal sub-formulae (paper eq. (3)).
 
     ``text`` is the source text when the task was parsed, ``""`` when built in Python.

@@ -1,0 +1,462 @@
+"""The task language: text to :class:`~stmpc.spec.ast.Task` (DESIGN.md §1, paper eq. (2)).
+
+Grammar (``!`` binds tighter than ``U``/``U'``, which bind tighter than ``&``, then ``|``)::
+
+    formula   := conj (("|" | "||" | "or") conj)*
+    conj      := until (("&" | "&&" | "and") until)*
+    until     := unary (("U" | "U'" | "until") interval unary)*
+    unary     := ("!" | "~" | "not") unary
+               | ("F" | "G" | "eventually" | "always") interval unary
+               | "(" formula ")" | "true" | "false" | predicate
+    interval  := "[" INT "," INT "]"
+    predicate := expr ("<=" | ">=") expr | expr "in" "[" expr "," expr "]"
+    expr      := term (("+" | "-") term)*          term := factor (("*" | "/") factor)*
+    factor    := ("-" | "+") factor | atom [("^" | "**") factor]
+    atom      := NUMBER | STATE_NAME | "(" expr ")"
+
+A predicate ``lhs <= rhs`` is ``μ = rhs − lhs ≥ 0``, ``lhs >= rhs`` is ``μ = lhs − rhs ≥ 0``,
+with constants folded and coefficients not normalised; ``e in [lo, hi]`` is
+``And((e >= lo, e <= hi))``; ``false`` is ``!true``. ``&`` and ``|`` are binary and
+left-associative (``a & b & c`` is ``And((And((a, b)), c))``), as in
+:mod:`stmpc.spec.builder`. ``Predicate.text`` is the source slice of the predicate (the
+whole ``e in [lo, hi]`` for both halves of a range).
+
+A task is a conjunction of temporal formulae, each applying one operator to state formulae.
+Everything else is rejected with a :class:`~stmpc.errors.SpecError` carrying the 0-based
+character position: strict ``<``/``>`` and ``==`` (predicates are closed, DESIGN.md §3.2),
+non-linear terms, unknown state names, nested temporal operators (pointing at the inner one),
+negated or disjoined temporal formulae, state formulae without a temporal operator at task
+level, bad intervals, bounds past the horizon, non-finite numbers, unbalanced parentheses.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import NoReturn
+
+from stmpc.errors import SpecError
+from stmpc.spec.ast import (
+    TRUE,
+    Always,
+    And,
+    Eventually,
+    Interval,
+    Not,
+    Or,
+    StateFormula,
+    Task,
+    TemporalFormula,
+    Until,
+    UntilPrime,
+)
+from stmpc.spec.builder import (
+    NON_FINITE_WORDS,
+    RESERVED_WORDS,
+    LinearExpr,
+    check_state_names,
+    predicate,
+)
+
+_TOKEN = re.compile(
+    r"""(?P<space>\s+)
+      | (?P<number>(?:\d+\.\d*|\.\d+|\d+)(?:[eE][+-]?\d+)?)
+      | (?P<name>[A-Za-z_][A-Za-z0-9_]*'?)
+      | (?P<op><=|>=|==|!=|\*\*|&&|\|\||[-+*/^()\[\],!~&|<>=])""",
+    re.VERBOSE,
+)
+_OR, _AND, _NOT = ("|", "||", "or"), ("&", "&&", "and"), ("!", "~", "not")
+_UNARY_TEMPORAL = {"F": Eventually, "eventually": Eventually, "G": Always, "always": Always}
+_BINARY_TEMPORAL = {"U": Until, "until": Until, "U'": UntilPrime}
+_CONTINUES_EXPR = {"+", "-", "*", "/", "^", "**", "<=", ">=", "<", ">", "==", "!=", "=", "in"}
+
+
+@dataclass(frozen=True)
+class _Token:
+    kind: str  # "number", "name", "op" or "end"
+    text: str
+    pos: int
+
+    @property
+    def end(self) -> int:
+        return self.pos + len(self.text)
+
+
+@dataclass(frozen=True)
+class _Node:
+    """A parsed piece: a state formula, or (``temporal`` set) a tuple of temporal formulae.
+
+    ``start`` is where it begins; ``temporal`` the position of its first temporal operator.
+    """
+
+    value: StateFormula | tuple[TemporalFormula, ...]
+    start: int
+    temporal: int | None = None
+
+
+def _tokenize(text: str) -> list[_Token]:
+    tokens, pos = [], 0
+    while pos < len(text):
+        match = _TOKEN.match(text, pos)
+        if match is None:
+            raise SpecError(f"unexpected character {text[pos]!r}", text, pos)
+        kind, value = match.lastgroup, match.group()
+        if kind == "name" and value.endswith("'") and value != "U'":
+            reason = "unexpected character \"'\" (only U' has a quote)"
+            raise SpecError(reason, text, match.end() - 1)
+        if kind != "space":
+            tokens.append(_Token(kind, value, pos))
+        pos = match.end()
+    tokens.append(_Token("end", "", len(text)))
+    return tokens
+
+
+class _Parser:
+    """Recursive descent over the token list; one method per grammar rule."""
+
+    def __init__(self, text: str, state_names: Sequence[str], horizon: int | None):
+        if not isinstance(text, str):
+            raise SpecError(f"expected the task as a string, got {type(text).__name__}")
+        self.text = text
+        self.names = check_state_names(state_names)
+        self.horizon = horizon
+        self.tokens = _tokenize(text)
+        self.i = 0
+        self.prev_end = 0
+
+    # ----------------------------------------------------------------- helpers
+    def fail(self, reason: str, pos: int) -> NoReturn:
+        raise SpecError(reason, self.text, pos)
+
+    @property
+    def tok(self) -> _Token:
+        return self.tokens[self.i]
+
+    def at(self, *words: str) -> bool:
+        return self.tok.kind in ("op", "name") and self.tok.text in words
+
+    def advance(self) -> _Token:
+        tok = self.tokens[self.i]
+        self.i += 1
+        self.prev_end = tok.end
+        return tok
+
+    def expect(self, word: str, what: str) -> _Token:
+        if not self.at(word):
+            self.fail(f"expected {word!r} {what}, got {self.describe(self.tok)}", self.tok.pos)
+        return self.advance()
+
+    @staticmethod
+    def describe(tok: _Token) -> str:
+        return "the end of the input" if tok.kind == "end" else repr(tok.text)
+
+    def matching(self, open_index: int) -> int:
+        """Index of the ``)`` closing the ``(`` at ``open_index``; fails at the ``(`` if none."""
+        depth = 0
+        for k in range(open_index, len(self.tokens)):
+            tok = self.tokens[k]
+            if tok.kind == "op" and tok.text == "(":
+                depth += 1
+            elif tok.kind == "op" and tok.text == ")":
+                depth -= 1
+                if depth == 0:
+                    return k
+        self.fail("unbalanced parentheses: this '(' is never closed", self.tokens[open_index].pos)
+
+    def finish(self) -> None:
+        tok = self.tok
+        if tok.kind == "end":
+            return
+        if tok.text == ")":
+            self.fail("unbalanced parentheses: this ')' has no matching '('", tok.pos)
+        self.fail(f"unexpected {tok.text!r} after the end of the formula", tok.pos)
+
+    # ----------------------------------------------------------------- entry points
+    def task(self) -> Task:
+        if self.tok.kind == "end":
+            self.fail("empty task: expected a temporal formula such as F[0, 5] (x >= 1)", 0)
+        node = self.formula()
+        self.finish()
+        if node.temporal is None:
+            self.fail(
+                "a task needs a temporal operator: this is a bare state formula "
+                "(write e.g. G[0, 0] (...) to require it at instant 0)",
+                node.start,
+            )
+        return Task(node.value, self.text)
+
+    def state_formula(self) -> StateFormula:
+        if self.tok.kind == "end":
+            self.fail("empty state formula", 0)
+        node = self.formula()
+        self.finish()
+        if node.temporal is not None:
+            self.fail("a state formula cannot contain temporal operators", node.temporal)
+        return node.value
+
+    # ----------------------------------------------------------------- formulae
+    def formula(self) -> _Node:
+        nodes, ops = [self.conj()], []
+        while self.at(*_OR):
+            ops.append(self.advance().pos)
+            nodes.append(self.conj())
+        if len(nodes) == 1:
+            return nodes[0]
+        for k, node in enumerate(nodes):
+            if node.temporal is not None:
+                self.fail(
+                    "outside the fragment: a disjunction of temporal formulae "
+                    "(a task is a conjunction of temporal formulae)",
+                    ops[max(k - 1, 0)],
+                )
+        value = nodes[0].value
+        for node in nodes[1:]:
+            value = Or((value, node.value))
+        return _Node(value, nodes[0].start)
+
+    def conj(self) -> _Node:
+        nodes = [self.until()]
+        while self.at(*_AND):
+            self.advance()
+            nodes.append(self.until())
+        if len(nodes) == 1:
+            return nodes[0]
+        if all(node.temporal is None for node in nodes):
+            value = nodes[0].value
+            for node in nodes[1:]:
+                value = And((value, node.value))
+            return _Node(value, nodes[0].start)
+        for node in nodes:
+            if node.temporal is None:
+                self.fail(
+                    "outside the fragment: this state formula has no temporal operator, and "
+                    "every part of a task needs one (F, G, U or U')",
+                    node.start,
+                )
+        parts = tuple(part for node in nodes for part in node.value)
+        return _Node(parts, nodes[0].start, nodes[0].temporal)
+
+    def until(self) -> _Node:
+        left = self.unary()
+        while self.at(*_BINARY_TEMPORAL):
+            op = self.advance()
+            interval = self.interval(op)
+            right = self.unary()
+            for side in (left, right):
+                if side.temporal is not None:
+                    self.nested(side.temporal)
+            node = _BINARY_TEMPORAL[op.text](interval, left.value, right.value)
+            left = _Node((node,), left.start, op.pos)
+        return left
+
+    def nested(self, pos: int) -> NoReturn:
+        self.fail("outside the fragment: temporal operators cannot be nested", pos)
+
+    def unary(self) -> _Node:
+        tok = self.tok
+        if self.at(*_NOT):
+            self.advance()
+            operand = self.unary()
+            if operand.temporal is not None:
+                self.fail("outside the fragment: a temporal formula cannot be negated", tok.pos)
+            return _Node(Not(operand.value), tok.pos)
+        if self.at(*_UNARY_TEMPORAL):
+            self.advance()
+            interval = self.interval(tok)
+            body = self.unary()
+            if body.temporal is not None:
+                self.nested(body.temporal)
+            return _Node((_UNARY_TEMPORAL[tok.text](interval, body.value),), tok.pos, tok.pos)
+        return self.primary()
+
+    def primary(self) -> _Node:
+        tok = self.tok
+        if self.at("("):
+            after = self.tokens[self.matching(self.i) + 1]
+            if after.kind in ("op", "name") and after.text in _CONTINUES_EXPR:
+                return _Node(self.predicate(), tok.pos)  # "(z - 1) <= 3"
+            self.advance()
+            inner = self.formula()
+            if not self.at(")"):
+                self.fail(f"unexpected {self.describe(self.tok)} inside parentheses", self.tok.pos)
+            self.advance()
+            return _Node(inner.value, tok.pos, inner.temporal)
+        if self.at("true", "false"):
+            self.advance()
+            return _Node(TRUE if tok.text == "true" else Not(TRUE), tok.pos)
+        if self.at(")"):
+            self.fail("unbalanced parentheses: this ')' has no matching '('", tok.pos)
+        if tok.kind in ("number", "name") or self.at("-", "+"):
+            return _Node(self.predicate(), tok.pos)
+        self.fail(f"expected a formula, got {self.describe(tok)}", tok.pos)
+
+    def interval(self, op: _Token) -> Interval:
+        opening = self.expect("[", f"(the time interval of {op.text})")
+        a = self.time_bound()
+        self.expect(",", "between the two time bounds")
+        b_tok = self.tok
+        b = self.time_bound()
+        self.expect("]", "to close the time interval")
+        if b < a:
+            self.fail(f"empty interval [{a}, {b}]: the lower bound exceeds the upper", opening.pos)
+        if self.horizon is not None and b > self.horizon:
+            self.fail(f"time bound {b} is past the horizon T = {self.horizon}", b_tok.pos)
+        return Interval(a, b)
+
+    def time_bound(self) -> int:
+        tok = self.tok
+        if self.at("-"):
+            self.fail("a time bound must be a non-negative integer, got a negative number", tok.pos)
+        if tok.kind != "number" or not tok.text.isdigit():
+            self.fail(f"a time bound must be a non-negative integer, got {self.describe(tok)}",
+                      tok.pos)
+        self.advance()
+        return int(tok.text)
+
+    # ----------------------------------------------------------------- predicates
+    def predicate(self) -> StateFormula:
+        start = self.tok.pos
+        lhs = self.expr()
+        op = self.tok
+        if self.at("in"):
+            self.advance()
+            opening = self.expect("[", "after 'in'")
+            lo_tok, lo = self.tok, self.expr()
+            self.expect(",", "between the bounds of the range")
+            hi_tok, hi = self.tok, self.expr()
+            self.expect("]", "to close the range")
+            for tok, bound in ((lo_tok, lo), (hi_tok, hi)):
+                if not bound.is_constant:
+                    self.fail("the bounds of 'in [lo, hi]' must be numbers", tok.pos)
+            if lo.const > hi.const:
+                self.fail(
+                    f"empty range [{lo.const:g}, {hi.const:g}]: the lower bound exceeds the upper",
+                    opening.pos,
+                )
+            text = self.text[start : self.prev_end]
+            low = self.make(lhs, ">=", lo, text, start)
+            return And((low, self.make(lhs, "<=", hi, text, start)))
+        if self.at("<=", ">="):
+            self.advance()
+            rhs = self.expr()
+            if self.at("<=", ">=", "<", ">", "==", "!=", "="):
+                self.fail("chained comparison: write 'e in [lo, hi]' or join two predicates with &",
+                          self.tok.pos)
+            return self.make(lhs, op.text, rhs, self.text[start : self.prev_end], start)
+        if self.at("<", ">"):
+            self.fail(f"strict comparison {op.text!r} is not supported: predicates are closed "
+                      "(DESIGN.md §3.2); use <= or >=", op.pos)
+        if self.at("==", "=", "!="):
+            self.fail(f"{op.text!r} is not a predicate of the fragment; "
+                      "write an equality as 'e in [c, c]'", op.pos)
+        self.fail(f"expected a comparison (<=, >= or in) after the expression, "
+                  f"got {self.describe(op)}", op.pos)
+
+    def make(self, lhs: LinearExpr, op: str, rhs: LinearExpr, text: str, start: int):
+        try:
+            return predicate(lhs, op, rhs, text)
+        except SpecError as err:
+            self.fail(err.reason, start)
+
+    def expr(self) -> LinearExpr:
+        value = self.term()
+        while self.at("+", "-"):
+            op = self.advance()
+            right = self.term()
+            value = value + right if op.text == "+" else value - right
+        return value
+
+    def term(self) -> LinearExpr:
+        start = self.tok.pos
+        value = self.factor()
+        while self.at("*", "/"):
+            op = self.advance()
+            right_start = self.tok.pos
+            right = self.factor()
+            if op.text == "*":
+                if not value.is_constant and not right.is_constant:
+                    self.fail("non-linear term: a product of states "
+                              f"{self.text[start:self.prev_end]!r}", op.pos)
+                value = value * right
+            else:
+                if not right.is_constant:
+                    self.fail("non-linear term: division by a state", op.pos)
+                if right.const == 0.0:
+                    self.fail("division by zero", right_start)
+                value = value / right
+        return value
+
+    def factor(self) -> LinearExpr:
+        if self.at("-", "+"):
+            sign = self.advance().text
+            value = self.factor()
+            return -value if sign == "-" else value
+        base = self.atom()
+        if self.at("^", "**"):
+            op = self.advance()
+            exponent = self.factor()
+            if not base.is_constant or not exponent.is_constant:
+                self.fail("non-linear term: a power of a state", op.pos)
+            try:
+                folded = math.pow(base.const, exponent.const)
+            except (OverflowError, ValueError):
+                self.fail("the constant power is not a finite real number", op.pos)
+            return self.constant(folded, op.pos)
+        return base
+
+    def constant(self, value: float, pos: int) -> LinearExpr:
+        if not math.isfinite(value):
+            self.fail("non-finite number (numbers must be finite)", pos)
+        return LinearExpr((0.0,) * len(self.names), value, self.names)
+
+    def atom(self) -> LinearExpr:
+        tok = self.tok
+        if tok.kind == "number":
+            self.advance()
+            return self.constant(float(tok.text), tok.pos)
+        if tok.kind == "name" and tok.text in self.names:
+            self.advance()
+            k = self.names.index(tok.text)
+            unit = tuple(1.0 if j == k else 0.0 for j in range(len(self.names)))
+            return LinearExpr(unit, 0.0, self.names)
+        if tok.kind == "name" and tok.text.lower() in NON_FINITE_WORDS:
+            self.fail(f"non-finite number {tok.text!r} (numbers must be finite)", tok.pos)
+        if tok.kind == "name" and (tok.text in RESERVED_WORDS or tok.text == "U'"):
+            self.fail(f"unexpected keyword {tok.text!r} inside a predicate", tok.pos)
+        if tok.kind == "name":
+            known = ", ".join(self.names) or "none"
+            self.fail(f"unknown state name {tok.text!r} (known: {known})", tok.pos)
+        if self.at("("):
+            close = self.matching(self.i)
+            self.advance()
+            value = self.expr()
+            if self.i != close:
+                self.fail(f"expected ')' to close the expression, got {self.describe(self.tok)}",
+                          self.tok.pos)
+            self.advance()
+            return value
+        if self.at(")"):
+            self.fail("unbalanced parentheses: this ')' has no matching '('", tok.pos)
+        self.fail(f"expected a number, a state name or '(', got {self.describe(tok)}", tok.pos)
+
+
+def parse_task(text: str, state_names: Sequence[str], horizon: int | None = None) -> Task:
+    """Parse a task ``Φ_1 ∧ … ∧ Φ_N`` over the named states (grammar in the module docstring).
+
+    ``state_names`` gives the order of the predicate coefficients; with ``horizon`` (``T``),
+    a time bound past ``T`` is an error. Raises :class:`~stmpc.errors.SpecError` with the
+    position of the problem. The result's ``text`` is ``text``.
+    """
+    if horizon is not None and (int(horizon) != horizon or horizon < 0):
+        raise SpecError(f"the horizon must be a non-negative integer, got {horizon!r}")
+    return _Parser(text, state_names, horizon).task()
+
+
+def parse_state_formula(text: str, state_names: Sequence[str]) -> StateFormula:
+    """Parse a state formula (no temporal operator), e.g. ``"z in [12, 14] & vz >= 0"``."""
+    return _Parser(text, state_names, None).state_formula()
+
+
+__all__ = ["parse_state_formula", "parse_task"]
