@@ -106,6 +106,8 @@ def _cmd_check(args: argparse.Namespace) -> int:
 
 def format_summary(scenario: Any, source: str = "") -> str:
     """A human summary of a :class:`~stmpc.experiments.scenario.Scenario` (``stmpc check``)."""
+    from stmpc.spec.printing import format_state_formula
+
     system, form = scenario.system, scenario.normal_form
     lines = [f"scenario   {scenario.name}" + (f"  ({source})" if source else "")]
     description = scenario.source.get("description") if scenario.source else None
@@ -123,13 +125,16 @@ def format_summary(scenario: Any, source: str = "") -> str:
         f"cost       {_cost_text(scenario.cost)}",
         f"normal form: {len(form.subtasks)} sub-tasks",
     ]
+    names = system.state_names
     for i, sub in enumerate(form.subtasks):
+        window = f"[{sub.a}, {sub.b}]"
         if sub.kind == "G":
-            body = f"G  [{sub.a}, {sub.b}]  {formula_text(sub.keep)}"
+            body = f"G  {window:<9} {format_state_formula(sub.keep, names)}"
         else:
-            keep, reach = formula_text(sub.keep), formula_text(sub.reach)
-            body = f"U' [{sub.a}, {sub.b}]  ({keep}) U' ({reach})"
-        lines.append(f"  {i}  {body}    (from task part {sub.source})")
+            keep = format_state_formula(sub.keep, names)
+            reach = format_state_formula(sub.reach, names)
+            body = f"U' {window:<9} ({keep}) U' ({reach})"
+        lines.append(f"  {i}  {body}   [task part {sub.source}]")
     counts = [len(form.remaining_sets(t)) for t in range(scenario.horizon + 1)]
     lines.append(
         f"remaining sets: {sum(counts)} over t = 0..{scenario.horizon} "
@@ -275,25 +280,6 @@ _COMMANDS: tuple[Callable[[Any], None], ...] = (_add_check_parser, _add_plan_par
 
 
 # --------------------------------------------------------------------------- helpers
-def formula_text(formula: Any) -> str:
-    """Readable text of a state formula (predicates by their source text)."""
-    from stmpc.spec.ast import And, Not, Or, Predicate, TrueFormula
-
-    if formula is None or isinstance(formula, TrueFormula):
-        return "true"
-    if isinstance(formula, Predicate):
-        return formula.text or f"{formula.coeffs}·x >= {formula.bound:g}"
-    if isinstance(formula, Not):
-        return f"!({formula_text(formula.child)})"
-    joiner = " & " if isinstance(formula, And) else " | "
-    if isinstance(formula, (And, Or)):
-        return joiner.join(
-            f"({formula_text(c)})" if isinstance(c, (And, Or)) else formula_text(c)
-            for c in formula.children
-        )
-    return str(formula)
-
-
 def _set_text(poly: HPolytope, names: Sequence[str]) -> str:
     bounds = _box_bounds(poly)
     if bounds is None:

@@ -5,7 +5,7 @@ The format (every table and key below; ``#`` marks optional entries)::
     name = "drone"
     description = "..."                  # optional
     [system]
-    states = ["z", "vz"]                 # identifiers, not task-language keywords
+    states = ["z", "vz"]                 # identifiers, not words of the task language
     inputs = ["u"]
     A = [[1.0, 0.5], [0.0, 1.0]]         # n x n
     B = [[0.5], [1.0]]                   # n x m
@@ -66,6 +66,7 @@ from stmpc.experiments.scenario import ControllerSettings, Scenario, SimulationS
 from stmpc.geometry.polytope import HPolytope
 from stmpc.planning.cost import Cost, L1InputCost, QuadraticInputCost
 from stmpc.spec.ast import Task
+from stmpc.spec.builder import NON_FINITE_WORDS, RESERVED_WORDS
 from stmpc.systems.linear import LinearSystem
 
 if sys.version_info >= (3, 11):
@@ -73,8 +74,8 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover - exercised on Python 3.10 only
     import tomli as tomllib
 
-#: Words of the task language that cannot name a state.
-TASK_KEYWORDS = frozenset({"F", "G", "U", "in", "and", "or", "not", "true"})
+#: Words of the task language that cannot name a state (or an input).
+TASK_KEYWORDS = RESERVED_WORDS | NON_FINITE_WORDS
 
 DISTURBANCE_MODELS = ("uniform", "vertex", "zero")
 SOLVERS = ("auto", "bnb", "scip")
@@ -161,14 +162,14 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
     _check_keys(task_data, "task", _TASK_KEYS)
     horizon = _integer(task_data["horizon"], "task.horizon", minimum=1)
     spec = _string(task_data["spec"], "task.spec", nonempty=True)
-    task = _parse_task(spec, states, horizon)
+    task = _parse_task(spec, states)
     if task.end > horizon:
         raise ScenarioError(
             "task.horizon",
             f"{horizon} is shorter than the task, which looks at instant {task.end}",
         )
     cost = _cost(task_data.get("cost", "quadratic"), "task.cost", inputs)
-    regions = _regions(task_data.get("regions", {}), "task.regions", states, horizon)
+    regions = _regions(task_data.get("regions", {}), "task.regions", states)
 
     controller = _controller(data.get("controller", {}), "controller")
     simulation = _simulation(data.get("simulation", {}), "simulation")
@@ -182,7 +183,7 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
 
 
 # --------------------------------------------------------------------------- sections
-def _parse_task(spec: str, states: Sequence[str], horizon: int) -> Task:
+def _parse_task(spec: str, states: Sequence[str]) -> Task:
     """The parsed task; a parser error is re-raised on ``task.spec`` with its message."""
     from stmpc.spec.parser import parse_task
 
@@ -192,17 +193,19 @@ def _parse_task(spec: str, states: Sequence[str], horizon: int) -> Task:
         raise ScenarioError("task.spec", str(exc)) from None
 
 
-def _regions(value: Any, key: str, states: Sequence[str], horizon: int) -> dict[str, str]:
+def _regions(value: Any, key: str, states: Sequence[str]) -> dict[str, str]:
     """``{name: state formula text}``; each text must parse as a state formula."""
+    from stmpc.spec.parser import parse_state_formula
+
     table = _table(value, key)
     regions = {}
     for name, text in table.items():
         text = _string(text, f"{key}.{name}", nonempty=True)
         try:
-            _parse_task(f"G[0,0] ({text})", states, horizon)
-        except ScenarioError as exc:
+            parse_state_formula(text, states)
+        except SpecError as exc:
             raise ScenarioError(
-                f"{key}.{name}", f"not a state formula over {_list(states)}: {exc.reason}"
+                f"{key}.{name}", f"not a state formula over {_list(states)}: {exc}"
             ) from None
         regions[str(name)] = text
     return regions
@@ -341,9 +344,9 @@ def _check_keys(table: Mapping[str, Any], key: str, spec: Mapping[str, bool],
     for name in table:
         if name not in spec:
             hint = ""
-            close = difflib.get_close_matches(str(name), list(spec), n=1, cutoff=0.6)
+            close = _closest(str(name), list(spec))
             if close:
-                hint = f"; did you mean {close[0]!r}?"
+                hint = f"; did you mean {close!r}?"
             elif other is not None:
                 hint = f"; use either {_list(spec)} or {other}, not both"
             raise ScenarioError(
@@ -352,6 +355,13 @@ def _check_keys(table: Mapping[str, Any], key: str, spec: Mapping[str, bool],
     for name, required in spec.items():
         if required and name not in table:
             raise ScenarioError(_join(key, name), "required key is missing")
+
+
+def _closest(word: str, allowed: Sequence[str]) -> str | None:
+    """The allowed name closest to ``word`` (case-insensitive, difflib ratio >= 0.6), if any."""
+    lowered = {name.lower(): name for name in allowed}
+    close = difflib.get_close_matches(word.lower(), list(lowered), n=1, cutoff=0.6)
+    return lowered[close[0]] if close else None
 
 
 def _check_finite(value: Any, key: str) -> None:
@@ -407,8 +417,8 @@ def _choice(value: Any, key: str, choices: Sequence[str], what: str) -> str:
     if not isinstance(value, str):
         raise ScenarioError(key, f"expected a string ({_list(choices)}), got {_type_name(value)}")
     if value not in choices:
-        close = difflib.get_close_matches(value, list(choices), n=1, cutoff=0.5)
-        hint = f"; did you mean {close[0]!r}?" if close else ""
+        close = _closest(value, list(choices))
+        hint = f"; did you mean {close!r}?" if close else ""
         raise ScenarioError(
             key, f"unknown {what} {value!r}{hint} (expected one of {_list(choices)})"
         )
@@ -507,7 +517,9 @@ def _type_name(value: Any) -> str:
 
 def _describe(value: Any) -> str:
     if isinstance(value, list):
-        return "an empty list" if not value else "a list of " + _type_name(value[0]).split(" (")[0]
+        if not value:
+            return "an empty list"
+        return f"a list whose first entry is {_type_name(value[0])}"
     return _type_name(value)
 
 
