@@ -183,9 +183,10 @@ def _add_plan_parser(subparsers: Any) -> None:
 
 def _cmd_plan(args: argparse.Namespace) -> int:
     from stmpc.experiments.scenario_file import load_scenario
-    from stmpc.planning import PlannerSettings, plan
 
     scenario = load_scenario(args.scenario)
+    from stmpc.planning import PlannerSettings, plan
+
     t = args.t
     if t >= scenario.horizon:
         raise StmpcError(
