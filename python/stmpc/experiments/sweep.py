@@ -1,0 +1,530 @@
+"""Sweeps of closed-loop runs over K × T_max × seeds (× mode × disturbance × robust first step).
+
+A :class:`Sweep` is a list of :class:`Cell` s (one set of controller settings each) and a list of
+seeds; :func:`run_sweep` simulates every ``(cell, seed)`` with
+:class:`~stmpc.control.closed_loop.SelfTriggeredController` and returns one
+:class:`~stmpc.experiments.results_io.RunRecord` per run, sorted by key.
+
+**Parallelism.** Runs go to a :class:`concurrent.futures.Executor` passed in (default a
+``ProcessPoolExecutor`` with ``os.cpu_count()`` workers; ``workers=1`` runs in this process).
+Work is shipped in chunks of seeds of one cell, together with the scenario and the robust
+feasible sets (computed or loaded from the disk cache once, here); each worker process builds
+one controller per cell and reuses it for every seed of the cell it receives, so no worker
+recomputes the sets. Any executor whose ``submit`` returns :class:`concurrent.futures.Future`
+objects can be plugged in without code changes, e.g. a Dask cluster::
+
+    from dask.distributed import Client
+    client = Client("tcp://scheduler:8786")          # or Client(LocalCluster(...))
+    run_sweep(scenario, sweep, results="results/big", executor=client.get_executor())
+
+(Ray: ``ray.util.multiprocessing.Pool`` is not an executor, but any ``Executor`` adapter over
+Ray tasks works the same way.) The workers need ``stmpc`` importable; the executor passed in
+is not shut down.
+
+**Resuming.** With ``results=<prefix>`` every finished run is appended to ``<prefix>.csv`` and
+``<prefix>.jsonl`` (:class:`~stmpc.experiments.results_io.ResultsStore`: whole lines, flushed
+and fsync-ed, a half-written trailing line ignored) and a restarted sweep skips every run whose
+key is already there. The key is scenario name, :func:`config_hash`, mode, robust first step,
+disturbance, K, T_max and seed.
+
+**Determinism.** A run's disturbances come from ``numpy.random.default_rng(seed)`` and its
+result depends only on its cell and seed, so the records — every column but ``wall_time`` —
+are identical bit for bit whatever the executor, the number of workers or the chunking.
+Records are sorted by key before anything is summarised.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import itertools
+import json
+import math
+import os
+import sys
+import time
+import traceback
+from collections import OrderedDict
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from stmpc.errors import StmpcError
+from stmpc.experiments.results_io import (
+    ResultsStore,
+    RunKey,
+    RunRecord,
+    format_events,
+    sort_records,
+)
+from stmpc.experiments.scenario import ControllerSettings, Scenario
+
+MODES = ("self_triggered", "periodic", "open_loop")
+DISTURBANCES = ("uniform", "vertex", "zero")
+
+
+# --------------------------------------------------------------------------- what to run
+@dataclass(frozen=True)
+class Cell:
+    """One set of controller settings of a sweep: ``mode``, ``robust_first_step`` (DESIGN.md
+    §3.7), disturbance model, threshold ``K`` and largest trigger interval ``T_max``."""
+
+    K: float
+    T_max: int
+    mode: str = "self_triggered"
+    robust_first_step: bool = True
+    disturbance: str = "uniform"
+
+    def __post_init__(self) -> None:
+        if self.mode not in MODES:
+            raise StmpcError(f"mode must be one of {', '.join(MODES)}, got {self.mode!r}")
+        if self.disturbance not in DISTURBANCES:
+            raise StmpcError(f"disturbance must be one of {', '.join(DISTURBANCES)}, "
+                             f"got {self.disturbance!r}")
+        if not (math.isfinite(self.K) and self.K >= 0):
+            raise StmpcError(f"K must be a finite number >= 0, got {self.K!r}")
+        if int(self.T_max) != self.T_max or self.T_max < 1:
+            raise StmpcError(f"T_max must be an integer >= 1, got {self.T_max!r}")
+        object.__setattr__(self, "K", float(self.K))
+        object.__setattr__(self, "T_max", int(self.T_max))
+
+    def settings(self, base: ControllerSettings) -> ControllerSettings:
+        """``base`` with this cell's ``K``, ``T_max`` and ``robust_first_step``."""
+        return replace(base, K=self.K, T_max=self.T_max,
+                       robust_first_step=self.robust_first_step)
+
+    @property
+    def needs_feasible_sets(self) -> bool:
+        """Whether the controller of this cell uses the robust feasible sets."""
+        return self.mode == "self_triggered" or self.robust_first_step
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """The runs of a sweep: every cell of ``cells`` with every seed of ``seeds``."""
+
+    cells: tuple[Cell, ...]
+    seeds: tuple[int, ...]
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "cells", tuple(dict.fromkeys(self.cells)))
+        object.__setattr__(self, "seeds", tuple(dict.fromkeys(int(s) for s in self.seeds)))
+
+    @classmethod
+    def grid(cls, K: Iterable[float], T_max: Iterable[int], seeds: Iterable[int], *,
+             modes: Iterable[str] = ("self_triggered",),
+             robust_first_step: Iterable[bool] = (True,),
+             disturbances: Iterable[str] = ("uniform",)) -> Sweep:
+        """The full product ``modes × robust_first_step × disturbances × T_max × K``."""
+        cells = tuple(
+            Cell(k, tm, mode, robust, dist)
+            for mode, robust, dist, tm, k in itertools.product(
+                tuple(modes), tuple(robust_first_step), tuple(disturbances), tuple(T_max),
+                tuple(K))
+        )
+        return cls(cells, tuple(seeds))
+
+    def __len__(self) -> int:
+        return len(self.cells) * len(self.seeds)
+
+
+def config_hash(scenario: Scenario) -> str:
+    """First 16 hex digits of a SHA-256 of everything a run depends on besides its key:
+    :meth:`Scenario.model_hash` (dynamics, sets, task, horizon), ``x0``, the cost and the
+    solver settings (``solver``, ``time_limit``, ``gap``)."""
+    cost = scenario.cost
+    weight = getattr(cost, "R", None) if cost.kind == "quadratic" else getattr(cost, "weights",
+                                                                                None)
+    c = scenario.controller
+    payload = {
+        "model": scenario.model_hash(),
+        "x0": np.asarray(scenario.x0, dtype=float).tolist(),
+        "cost": [cost.kind, None if weight is None else np.asarray(weight).tolist()],
+        "solver": [c.solver, c.time_limit, c.gap],
+    }
+    return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def run_key(scenario_name: str, chash: str, cell: Cell, seed: int) -> RunKey:
+    """The resume key of one run (in the order of ``results_io.KEY_COLUMNS``)."""
+    return (scenario_name, chash, cell.mode, cell.robust_first_step, cell.disturbance, cell.K,
+            cell.T_max, int(seed))
+
+
+# --------------------------------------------------------------------------- results
+@dataclass(frozen=True)
+class RunFailure:
+    """A run that raised: its key and the traceback text. It is not written, so a resumed
+    sweep tries it again."""
+
+    key: RunKey
+    error: str
+
+
+@dataclass
+class SweepOutcome:
+    """What :func:`run_sweep` returns.
+
+    ``records``: one per finished run of the sweep, sorted by key (resumed ones included);
+    ``runs``: full run dictionaries by key when asked for (``keep_runs=True``);
+    ``computed`` / ``resumed``: how many runs were simulated now / found in the results file;
+    ``failures``: runs that raised; ``wall_time`` (s) of the whole call.
+    """
+
+    records: list[RunRecord]
+    runs: dict[RunKey, dict] = field(default_factory=dict)
+    computed: int = 0
+    resumed: int = 0
+    failures: list[RunFailure] = field(default_factory=list)
+    wall_time: float = 0.0
+
+
+def record_of(scenario_name: str, chash: str, cell: Cell, run: Any) -> RunRecord:
+    """The CSV record of a :class:`~stmpc.control.results.RunResult` of ``cell``."""
+    return RunRecord(
+        scenario=scenario_name, config_hash=chash, mode=cell.mode,
+        robust_first_step=cell.robust_first_step, K=cell.K, T_max=cell.T_max,
+        seed=int(run.seed), disturbance=cell.disturbance, samples=int(run.samples),
+        mean_interval=float(run.mean_interval), cost=float(run.cost),
+        robustness=float(run.robustness), satisfied=bool(run.satisfied),
+        events=format_events(e.kind for e in run.events), wall_time=float(run.wall_time),
+    )
+
+
+# --------------------------------------------------------------------------- worker side
+@dataclass(frozen=True)
+class _Job:
+    scenario: Scenario
+    chash: str
+    feasible_sets: Any
+    cell: Cell
+    seeds: tuple[int, ...]
+    backend: str
+    cache_dir: str | None
+
+
+#: Controllers of this process, by (config hash, scenario name, cell, backend); bounded LRU.
+_CONTROLLERS: OrderedDict[tuple, Any] = OrderedDict()
+_MAX_CONTROLLERS = 32
+
+
+def _controller_for(job: _Job):
+    from stmpc.control.closed_loop import SelfTriggeredController
+
+    key = (job.chash, job.scenario.name, job.cell.mode, job.cell.robust_first_step, job.cell.K,
+           job.cell.T_max, job.backend)
+    controller = _CONTROLLERS.get(key)
+    if controller is None:
+        cell = job.cell
+        controller = SelfTriggeredController(
+            job.scenario, cell.settings(job.scenario.controller), backend=job.backend,
+            feasible_sets=job.feasible_sets if cell.needs_feasible_sets else None,
+            cache_dir=job.cache_dir, mode=cell.mode,
+        )
+        _CONTROLLERS[key] = controller
+        while len(_CONTROLLERS) > _MAX_CONTROLLERS:
+            _CONTROLLERS.popitem(last=False)
+    else:
+        _CONTROLLERS.move_to_end(key)
+    return controller
+
+
+def _run_job(job: _Job) -> list[tuple[RunRecord, dict] | RunFailure]:
+    """Simulate the seeds of one job (in a worker process); never raises for a failed run."""
+    from stmpc.control.closed_loop import RunOptions
+
+    out: list[tuple[RunRecord, dict] | RunFailure] = []
+    try:
+        controller = _controller_for(job)
+    except Exception:  # noqa: BLE001 - reported per run, the sweep goes on
+        error = traceback.format_exc()
+        return [RunFailure(run_key(job.scenario.name, job.chash, job.cell, s), error)
+                for s in job.seeds]
+    for seed in job.seeds:
+        try:
+            run = controller.run(RunOptions(job.cell.disturbance, int(seed)))
+            record = record_of(job.scenario.name, job.chash, job.cell, run)
+            out.append((record, run.to_dict()))
+        except Exception:  # noqa: BLE001
+            out.append(RunFailure(run_key(job.scenario.name, job.chash, job.cell, seed),
+                                  traceback.format_exc()))
+    return out
+
+
+class _InlineExecutor(Executor):
+    """Runs each submitted call at once in this process (``workers=1``)."""
+
+    def submit(self, fn, /, *args, **kwargs):  # type: ignore[override]
+        future: Future = Future()
+        try:
+            future.set_result(fn(*args, **kwargs))
+        except BaseException as exc:  # noqa: BLE001
+            future.set_exception(exc)
+        return future
+
+
+# --------------------------------------------------------------------------- the sweep
+def run_sweep(scenario: Scenario, sweep: Sweep, *, results: str | Path | None = None,
+              executor: Executor | None = None, workers: int | None = None,
+              progress: bool | None = None, keep_runs: bool = False,
+              cache_dir: str | Path | None = None, backend: str = "python",
+              chunk_size: int | None = None) -> SweepOutcome:
+    """Simulate every run of ``sweep`` on ``scenario`` (module docstring for the details).
+
+    ``results``: prefix of the results files (resumable); ``None`` keeps everything in memory.
+    ``executor``: where runs go (not shut down here); default a ``ProcessPoolExecutor`` with
+    ``workers`` (default ``os.cpu_count()``) processes, or this process when ``workers == 1``.
+    ``progress``: a tqdm bar with ETA on stderr (default: only when stderr is a terminal).
+    ``keep_runs``: also return the full run dictionaries (resumed ones read from the JSONL).
+    ``chunk_size``: seeds per job (default: about eight jobs per worker).
+    """
+    start = time.perf_counter()
+    chash = config_hash(scenario)
+    keys = {run_key(scenario.name, chash, cell, s): (cell, s)
+            for cell in sweep.cells for s in sweep.seeds}
+    store = ResultsStore(results) if results is not None else None
+    done: dict[RunKey, RunRecord] = {}
+    if store is not None:
+        done = {k: r for k, r in store.records().items() if k in keys}
+    runs: dict[RunKey, dict] = store.runs(done) if store is not None and keep_runs else {}
+    pending: dict[Cell, list[int]] = {}
+    for key, (cell, seed) in keys.items():
+        if key not in done:
+            pending.setdefault(cell, []).append(seed)
+    n_pending = sum(len(v) for v in pending.values())
+    outcome = SweepOutcome(records=[], resumed=len(done))
+    records = dict(done)
+    if n_pending:
+        sets = None
+        if any(cell.needs_feasible_sets for cell in pending):
+            from stmpc.reach.feasible_sets import load_or_compute
+
+            sets = load_or_compute(scenario, cache_dir)
+        own_executor = executor is None
+        n_workers = max(1, int(workers or os.cpu_count() or 1))
+        if executor is None:
+            executor = _InlineExecutor() if n_workers == 1 else ProcessPoolExecutor(n_workers)
+        size = chunk_size or max(1, math.ceil(n_pending / (8 * n_workers)))
+        jobs = [
+            _Job(scenario, chash, sets, cell, tuple(seeds[i:i + size]), backend,
+                 None if cache_dir is None else str(cache_dir))
+            for cell, seeds in pending.items() for i in range(0, len(seeds), size)
+        ]
+        bar = _progress_bar(n_pending, len(done), progress)
+        futures: list[Future] = []
+        try:
+            if store is not None:
+                store.open()
+            futures = [executor.submit(_run_job, job) for job in jobs]
+            for future in as_completed(futures):
+                for item in future.result():
+                    if isinstance(item, RunFailure):
+                        outcome.failures.append(item)
+                        continue
+                    record, run = item
+                    if store is not None:
+                        store.append(record, run)
+                    records[record.key] = record
+                    if keep_runs:
+                        runs[record.key] = run
+                    outcome.computed += 1
+                if bar is not None:
+                    bar.update(len(future.result()))
+        except BaseException:
+            for future in futures:
+                future.cancel()
+            raise
+        finally:
+            if store is not None:
+                store.close()
+            if own_executor:
+                executor.shutdown(wait=True, cancel_futures=True)
+            if bar is not None:
+                bar.close()
+    outcome.records = sort_records(records.values())
+    outcome.runs = runs
+    outcome.failures.sort(key=lambda f: f.key)
+    outcome.wall_time = time.perf_counter() - start
+    if progress or (progress is None and n_pending and sys.stderr.isatty()):
+        print(f"sweep: {outcome.computed} runs simulated, {outcome.resumed} resumed, "
+              f"{len(outcome.failures)} failed, in {outcome.wall_time:.2f} s", file=sys.stderr)
+    return outcome
+
+
+def _progress_bar(total: int, resumed: int, progress: bool | None):
+    show = sys.stderr.isatty() if progress is None else progress
+    if not show:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=f"runs ({resumed} resumed)" if resumed else "runs",
+                unit="run", file=sys.stderr, dynamic_ncols=True)
+
+
+# --------------------------------------------------------------------------- summaries
+CELL_COLUMNS = ("mode", "robust_first_step", "disturbance", "K", "T_max")
+
+
+def summarize_cells(records: Iterable[RunRecord]) -> list[dict[str, Any]]:
+    """Per cell (the :data:`CELL_COLUMNS` of the records), over its runs sorted by seed:
+
+    ``runs``; ``mean_interval`` τ̄ — the mean over runs of each run's mean trigger interval
+    (DESIGN.md §4, Table I); ``samples`` mean observations per run; ``mean_cost`` and
+    ``std_cost`` (population std); ``satisfaction_rate``; ``min_robustness``; ``events``
+    counts by kind over all runs (``"kind:n;…"``); ``runs_with_infeasible``.
+    """
+    groups: dict[tuple, list[RunRecord]] = {}
+    for record in sort_records(records):
+        groups.setdefault(tuple(getattr(record, c) for c in CELL_COLUMNS), []).append(record)
+    out = []
+    for cell, group in sorted(groups.items()):
+        events = [kind for r in group for kind, n in r.event_counts.items() for _ in range(n)]
+        costs = np.array([r.cost for r in group])
+        out.append({
+            **dict(zip(CELL_COLUMNS, cell, strict=True)),
+            "runs": len(group),
+            "mean_interval": float(np.mean([r.mean_interval for r in group])),
+            "samples": float(np.mean([r.samples for r in group])),
+            "mean_cost": float(np.mean(costs)),
+            "std_cost": float(np.std(costs)),
+            "satisfaction_rate": float(np.mean([r.satisfied for r in group])),
+            "min_robustness": float(np.min([r.robustness for r in group])),
+            "events": format_events(events),
+            "runs_with_infeasible": sum("infeasible" in r.event_counts for r in group),
+        })
+    return out
+
+
+def format_summary_table(summary: Sequence[Mapping[str, Any]]) -> str:
+    """A Markdown table of :func:`summarize_cells` rows."""
+    header = ["mode", "robust 1st step", "disturbance", "T_max", "K", "runs", "τ̄", "samples",
+              "mean cost", "std cost", "satisfied", "events"]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for row in summary:
+        cells = [row["mode"], "on" if row["robust_first_step"] else "off", row["disturbance"],
+                 str(row["T_max"]), f"{row['K']:g}", str(row["runs"]),
+                 f"{row['mean_interval']:.2f}", f"{row['samples']:.2f}",
+                 f"{row['mean_cost']:.4f}", f"{row['std_cost']:.4f}",
+                 f"{100 * row['satisfaction_rate']:.0f}%", row["events"] or "-"]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------- command line
+def _floats(text: str) -> list[float]:
+    try:
+        values = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") \
+            from None
+    if not values or any(not math.isfinite(v) or v < 0 for v in values):
+        raise argparse.ArgumentTypeError(f"expected finite numbers >= 0, got {text!r}")
+    return values
+
+
+def _ints(text: str) -> list[int]:
+    try:
+        values = [int(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated integers, got {text!r}") \
+            from None
+    if not values or any(v < 1 for v in values):
+        raise argparse.ArgumentTypeError(f"expected integers >= 1, got {text!r}")
+    return values
+
+
+def _choices(allowed: Sequence[str]) -> Callable[[str], list[str]]:
+    def parse(text: str) -> list[str]:
+        values = [v.strip() for v in text.split(",") if v.strip()]
+        bad = [v for v in values if v not in allowed]
+        if not values or bad:
+            raise argparse.ArgumentTypeError(
+                f"expected comma-separated values from {', '.join(allowed)}, got {text!r}")
+        return values
+    return parse
+
+
+def _nonnegative_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}")
+    return value
+
+
+def sweep_parser(parser: argparse.ArgumentParser | None = None) -> argparse.ArgumentParser:
+    """The arguments of ``stmpc sweep`` (added to ``parser`` when given)."""
+    parser = parser or argparse.ArgumentParser(
+        prog="stmpc sweep", description="Closed-loop runs over K x T_max x seeds, resumable.",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="examples:\n"
+               "  stmpc sweep scenarios/drone.toml --K 0.001,0.05,0.3 --T-max 5,10 --runs 20 "
+               "--out results/sweep\n"
+               "  stmpc sweep scenarios/drone.toml --mode periodic --robust-first-step off",
+    )
+    parser.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="scenario file")
+    parser.add_argument("--K", type=_floats, default=None,
+                        help="thresholds, comma separated (default: controller.K)")
+    parser.add_argument("--T-max", type=_ints, default=None, dest="T_max",
+                        help="largest trigger intervals, comma separated (default: "
+                             "controller.T_max)")
+    parser.add_argument("--runs", type=_nonnegative_int, default=None,
+                        help="seeds per cell (default: simulation.runs)")
+    parser.add_argument("--seed", type=_nonnegative_int, default=None,
+                        help="first seed; runs use seed, seed+1, ... (default: simulation.seed)")
+    parser.add_argument("--mode", type=_choices(MODES), default=["self_triggered"],
+                        help="self_triggered, periodic, open_loop (comma separated)")
+    parser.add_argument("--disturbance", type=_choices(DISTURBANCES), default=None,
+                        help="uniform, vertex, zero (comma separated; default: "
+                             "simulation.disturbance)")
+    parser.add_argument("--robust-first-step", choices=("on", "off", "both"), default=None,
+                        help="DESIGN.md §3.7 constraint (default: controller setting)")
+    parser.add_argument("--out", type=Path, default=None, metavar="PREFIX",
+                        help="results files PREFIX.csv / PREFIX.jsonl (resumed when present)")
+    parser.add_argument("--workers", type=int, default=None,
+                        help="worker processes (default: all cores; 1 = this process)")
+    parser.add_argument("--cache-dir", type=Path, default=None,
+                        help="feasible-set cache (default: $STMPC_CACHE_DIR or ~/.cache/stmpc)")
+    parser.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                        help="progress bar (default: when stderr is a terminal)")
+    parser.add_argument("--json", action="store_true", help="print the per-cell summary as JSON")
+    return parser
+
+
+def sweep_main(argv: Sequence[str] | None = None, *,
+               args: argparse.Namespace | None = None) -> int:
+    """``stmpc sweep``: run the sweep, print the per-cell summary; exit code 0, or 1 when
+    some run failed (its traceback on stderr)."""
+    from stmpc.experiments.scenario_file import load_scenario
+
+    if args is None:
+        args = sweep_parser().parse_args(argv)
+    scenario = load_scenario(args.scenario)
+    c, s = scenario.controller, scenario.simulation
+    robust = {"on": (True,), "off": (False,), "both": (True, False),
+              None: (c.robust_first_step,)}[args.robust_first_step]
+    runs = s.runs if args.runs is None else args.runs
+    first = s.seed if args.seed is None else args.seed
+    sweep = Sweep.grid(args.K or [c.K], args.T_max or [c.T_max], range(first, first + runs),
+                       modes=args.mode, robust_first_step=robust,
+                       disturbances=args.disturbance or [s.disturbance])
+    outcome = run_sweep(scenario, sweep, results=args.out, workers=args.workers,
+                        progress=args.progress, cache_dir=args.cache_dir)
+    summary = summarize_cells(outcome.records)
+    if args.json:
+        print(json.dumps({"summary": summary, "computed": outcome.computed,
+                          "resumed": outcome.resumed, "failed": len(outcome.failures),
+                          "wall_time": outcome.wall_time}, indent=2))
+    else:
+        print(format_summary_table(summary))
+        print(f"\n{outcome.computed} runs simulated, {outcome.resumed} resumed, "
+              f"{len(outcome.failures)} failed, wall time {outcome.wall_time:.2f} s")
+    for failure in outcome.failures:
+        print(f"run {failure.key} failed:\n{failure.error}", file=sys.stderr)
+    return 1 if outcome.failures else 0
