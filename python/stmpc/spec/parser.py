@@ -125,6 +125,8 @@ class _Parser:
         self.tokens = _tokenize(text)
         self.i = 0
         self.prev_end = 0
+        self.state_only = False  # parsing a state formula: no temporal operator at all
+        self.body_depth = 0  # > 0 while parsing the operand of a temporal operator
 
     # ----------------------------------------------------------------- helpers
     def fail(self, reason: str, pos: int) -> NoReturn:
@@ -190,10 +192,9 @@ class _Parser:
     def state_formula(self) -> StateFormula:
         if self.tok.kind == "end":
             self.fail("empty state formula", 0)
+        self.state_only = True
         node = self.formula()
         self.finish()
-        if node.temporal is not None:
-            self.fail("a state formula cannot contain temporal operators", node.temporal)
         return node.value
 
     # ----------------------------------------------------------------- formulae
@@ -241,9 +242,9 @@ class _Parser:
     def until(self) -> _Node:
         left = self.unary()
         while self.at(*_BINARY_TEMPORAL):
-            op = self.advance()
+            op = self.temporal_operator()
             interval = self.interval(op)
-            right = self.unary()
+            right = self.body()
             for side in (left, right):
                 if side.temporal is not None:
                     self.nested(side.temporal)
@@ -254,6 +255,22 @@ class _Parser:
     def nested(self, pos: int) -> NoReturn:
         self.fail("outside the fragment: temporal operators cannot be nested", pos)
 
+    def temporal_operator(self) -> _Token:
+        """Consume F, G, U or U', failing where none is allowed."""
+        if self.state_only:
+            self.fail("a state formula cannot contain temporal operators", self.tok.pos)
+        if self.body_depth:
+            self.nested(self.tok.pos)
+        return self.advance()
+
+    def body(self) -> _Node:
+        """The operand of a temporal operator (any temporal operator in it is nested)."""
+        self.body_depth += 1
+        try:
+            return self.unary()
+        finally:
+            self.body_depth -= 1
+
     def unary(self) -> _Node:
         tok = self.tok
         if self.at(*_NOT):
@@ -263,9 +280,9 @@ class _Parser:
                 self.fail("outside the fragment: a temporal formula cannot be negated", tok.pos)
             return _Node(Not(operand.value), tok.pos)
         if self.at(*_UNARY_TEMPORAL):
-            self.advance()
+            self.temporal_operator()
             interval = self.interval(tok)
-            body = self.unary()
+            body = self.body()
             if body.temporal is not None:
                 self.nested(body.temporal)
             return _Node((_UNARY_TEMPORAL[tok.text](interval, body.value),), tok.pos, tok.pos)
