@@ -6,7 +6,7 @@ conversion live in :mod:`stmpc.geometry.ops` (HiGHS, pycddlib).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -16,10 +16,17 @@ class HPolytope:
     """The polyhedron ``{x ∈ Rⁿ : A x ≤ b}``; ``A`` has shape ``(m, n)``, ``b`` shape ``(m,)``.
 
     Compact in every use the project makes of it (X, U, W, beliefs, feasible sets are bounded).
+
+    ``vertices`` is an optional companion V-representation, shape ``(k, n)``: when given it must
+    be exactly the vertex set of the (bounded) polytope, without duplicates (``k = 0`` means
+    empty), in no particular order. Operations in :mod:`stmpc.geometry.ops` use it instead of
+    LPs or a vertex enumeration and attach it to their results when they get it for free; it
+    is read-only and never computed implicitly (``ops.with_vertices`` computes it on demand).
     """
 
     A: np.ndarray
     b: np.ndarray
+    vertices: np.ndarray | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         A = np.atleast_2d(np.asarray(self.A, dtype=float))
@@ -28,6 +35,10 @@ class HPolytope:
             raise ValueError(f"HPolytope: A has {A.shape[0]} rows but b has {b.shape[0]}")
         object.__setattr__(self, "A", A)
         object.__setattr__(self, "b", b)
+        if self.vertices is not None:
+            V = np.array(self.vertices, dtype=float).reshape(-1, A.shape[1])
+            V.flags.writeable = False
+            object.__setattr__(self, "vertices", V)
 
     @property
     def dim(self) -> int:
@@ -47,6 +58,13 @@ class HPolytope:
         n = lower.size
         eye = np.eye(n)
         return cls(np.vstack([eye, -eye]), np.concatenate([upper, -lower]))
+
+    @classmethod
+    def empty(cls, n: int) -> HPolytope:
+        """The empty set of ``Rⁿ``, as ``x₁ ≤ −1`` and ``−x₁ ≤ −1`` (unit rows, no zero row)."""
+        A = np.zeros((2, n))
+        A[0, 0], A[1, 0] = 1.0, -1.0
+        return cls(A, np.array([-1.0, -1.0]), vertices=np.zeros((0, n)))
 
     @classmethod
     def whole_space(cls, n: int) -> HPolytope:

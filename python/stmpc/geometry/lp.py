@@ -1,0 +1,212 @@
+"""Linear programmes through HiGHS: the only module that imports :mod:`highspy`.
+
+``solve_lp`` minimises ``c·x`` subject to ``A_ub x ≤ b_ub``, ``A_eq x = b_eq`` and variable
+bounds. The geometry code solves many tiny LPs (2–10 variables, 5–50 rows), so the fixed cost
+per solve is what matters. Measured on the project machine (``scripts/bench_geometry.py``):
+``scipy.optimize.linprog(method="highs")`` costs about 1.1 ms per tiny LP, HiGHS driven
+directly about 40–50 µs. This module therefore drives HiGHS directly: one ``Highs`` object per
+thread, reused for every solve (``clearModel`` + ``addCols``/``addRows``), with output off,
+presolve off and one thread (HiGHS' parallel scheduler alone costs ~50 µs per run on tiny LPs).
+The solver object carries no result from one call to the next; every call is a fresh model.
+
+Failures are never answers: a solve that ends in numerical trouble, a limit or any status other
+than optimal/infeasible/unbounded is retried once with presolve on, and then reported as
+``status == "error"``. Callers must take the safe reading for their purpose (see
+:mod:`stmpc.geometry.ops`, which raises :class:`~stmpc.errors.SolverError` instead of guessing).
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+LPStatus = Literal["optimal", "infeasible", "unbounded", "error"]
+
+_local = threading.local()
+_EMPTY_INT = np.zeros(0, dtype=np.int32)
+_EMPTY_FLOAT = np.zeros(0)
+
+
+@dataclass(frozen=True, eq=False)
+class LPResult:
+    """Outcome of ``min c·x`` (:func:`solve_lp`).
+
+    ``status`` is one of ``"optimal"``, ``"infeasible"``, ``"unbounded"``, ``"error"``.
+    ``x`` has shape ``(n,)``: the minimiser when optimal, NaN otherwise. ``value`` is ``c·x*``
+    when optimal, ``+inf`` when infeasible, ``−inf`` when unbounded and NaN on error.
+    """
+
+    status: LPStatus
+    x: np.ndarray
+    value: float
+
+    @property
+    def ok(self) -> bool:
+        """Whether the LP was solved to optimality."""
+        return self.status == "optimal"
+
+
+def _solver():
+    """The calling thread's HiGHS object (created on first use, output silenced)."""
+    h = getattr(_local, "highs", None)
+    if h is None:
+        try:  # the bare core object: no banner, no callback machinery
+            from highspy._core import _Highs as Highs
+        except ImportError:  # pragma: no cover - other highspy layouts
+            from highspy import Highs
+        h = Highs()
+        h.setOptionValue("output_flag", False)
+        h.setOptionValue("log_to_console", False)
+        h.setOptionValue("threads", 1)
+        h.setOptionValue("presolve", "off")
+        _local.highs = h
+        from highspy import _core
+
+        _local.inf = _core.kHighsInf
+        _local.status = {
+            _core.HighsModelStatus.kOptimal: "optimal",
+            _core.HighsModelStatus.kInfeasible: "infeasible",
+            _core.HighsModelStatus.kUnbounded: "unbounded",
+            _core.HighsModelStatus.kUnboundedOrInfeasible: "unbounded_or_infeasible",
+        }
+    return h
+
+
+def _bounds_arrays(bounds, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Lower and upper variable bounds of shape ``(n,)`` (``±inf`` where absent)."""
+    if bounds is None:
+        return np.full(n, -np.inf), np.full(n, np.inf)
+    pairs = list(bounds)
+    if len(pairs) == 2 and all(v is None or np.isscalar(v) for v in pairs):
+        pairs = [pairs] * n
+    if len(pairs) != n or any(len(p) != 2 for p in pairs):
+        raise ValueError(f"bounds must be one (lo, hi) pair or {n} pairs")
+    lo = np.array([-np.inf if p[0] is None else p[0] for p in pairs], dtype=float)
+    hi = np.array([np.inf if p[1] is None else p[1] for p in pairs], dtype=float)
+    return lo, hi
+
+
+def _run(c, A, row_lo, row_hi, lo, hi) -> tuple[str, np.ndarray]:
+    """Load the model into the thread's solver, run it and return ``(status, x)``."""
+    h = _solver()
+    inf = _local.inf
+    m, n = A.shape
+    h.clearModel()
+    h.addCols(n, c, np.clip(lo, -inf, inf), np.clip(hi, -inf, inf), 0,
+              _EMPTY_INT, _EMPTY_INT, _EMPTY_FLOAT)
+    if m:
+        h.addRows(m, np.clip(row_lo, -inf, inf), np.clip(row_hi, -inf, inf), m * n,
+                  np.arange(0, m * n, n, dtype=np.int32),
+                  np.tile(np.arange(n, dtype=np.int32), m), A.ravel())
+    h.run()
+    status = _local.status.get(h.getModelStatus(), "error")
+    if status == "error":  # one retry with presolve on, then give up honestly
+        h.setOptionValue("presolve", "on")
+        try:
+            h.clearSolver()
+            h.run()
+            status = _local.status.get(h.getModelStatus(), "error")
+        finally:
+            h.setOptionValue("presolve", "off")
+    if status == "unbounded_or_infeasible":
+        # decide feasibility with a zero objective
+        h.changeColsCost(n, np.arange(n, dtype=np.int32), np.zeros(n))
+        h.clearSolver()
+        h.run()
+        feas = _local.status.get(h.getModelStatus(), "error")
+        status = {"optimal": "unbounded", "infeasible": "infeasible"}.get(feas, "error")
+    x = np.array(h.getSolution().col_value) if status == "optimal" else np.full(n, np.nan)
+    return status, x
+
+
+def solve_lp(
+    c: np.ndarray,
+    A_ub: np.ndarray | None,
+    b_ub: np.ndarray | None,
+    A_eq: np.ndarray | None = None,
+    b_eq: np.ndarray | None = None,
+    bounds: Sequence | None = None,
+) -> LPResult:
+    """Solve ``min c·x  s.t.  A_ub x ≤ b_ub,  A_eq x = b_eq,  lo ≤ x ≤ hi``.
+
+    ``c`` has shape ``(n,)``, ``A_ub`` ``(m, n)``, ``b_ub`` ``(m,)``, ``A_eq`` ``(p, n)``,
+    ``b_eq`` ``(p,)``. ``bounds`` is ``None`` (every variable free — unlike SciPy's default
+    ``x ≥ 0``), one ``(lo, hi)`` pair for all variables, or ``n`` pairs; ``None`` or ``±inf``
+    inside a pair means no bound. Entries of ``b_ub`` equal to ``+inf`` are no constraint.
+    """
+    c = np.ascontiguousarray(c, dtype=float).reshape(-1)
+    n = c.size
+    blocks_A, lo_rows, hi_rows = [], [], []
+    if A_ub is not None and np.size(A_ub):
+        A = np.asarray(A_ub, dtype=float).reshape(-1, n)
+        blocks_A.append(A)
+        hi_rows.append(np.asarray(b_ub, dtype=float).reshape(-1))
+        lo_rows.append(np.full(A.shape[0], -np.inf))
+    if A_eq is not None and np.size(A_eq):
+        A = np.asarray(A_eq, dtype=float).reshape(-1, n)
+        beq = np.asarray(b_eq, dtype=float).reshape(-1)
+        blocks_A.append(A)
+        hi_rows.append(beq)
+        lo_rows.append(beq)
+    if blocks_A:
+        A = np.ascontiguousarray(np.vstack(blocks_A)) if len(blocks_A) > 1 else \
+            np.ascontiguousarray(blocks_A[0])
+        row_lo = np.concatenate(lo_rows)
+        row_hi = np.concatenate(hi_rows)
+    else:
+        A, row_lo, row_hi = np.zeros((0, n)), np.zeros(0), np.zeros(0)
+    lo, hi = _bounds_arrays(bounds, n)
+    if np.any(row_hi == -np.inf) or np.any(row_lo == np.inf) or np.any(lo > hi):
+        return LPResult("infeasible", np.full(n, np.nan), np.inf)
+    if n == 0:
+        feasible = bool(np.all(row_lo <= 0.0) and np.all(row_hi >= 0.0))
+        return (LPResult("optimal", np.zeros(0), 0.0) if feasible
+                else LPResult("infeasible", np.zeros(0), np.inf))
+    status, x = _run(c, A, row_lo, row_hi, lo, hi)
+    if status == "optimal":
+        value = float(c @ x)
+    else:
+        value = {"infeasible": np.inf, "unbounded": -np.inf}.get(status, np.nan)
+    return LPResult(status, x, value)  # type: ignore[arg-type]
+
+
+def maximize_many(
+    A_ub: np.ndarray, b_ub: np.ndarray, directions: np.ndarray
+) -> tuple[np.ndarray, tuple[LPStatus, ...]]:
+    """``max_{A_ub x ≤ b_ub} d_k·x`` for every row ``d_k`` of ``directions`` ``(k, n)``.
+
+    One model is loaded and only the objective changes between solves (warm start), which is
+    about twice as fast as ``k`` separate :func:`solve_lp` calls. Returns the values ``(k,)``
+    (``+inf`` unbounded, ``−inf`` infeasible, NaN on error) and the statuses.
+    """
+    D = np.atleast_2d(np.asarray(directions, dtype=float))
+    A = np.ascontiguousarray(A_ub, dtype=float)
+    b = np.asarray(b_ub, dtype=float).reshape(-1)
+    k, n = D.shape
+    values = np.full(k, np.nan)
+    statuses: list[LPStatus] = []
+    if k == 0:
+        return values, ()
+    first = solve_lp(-D[0], A, b)
+    statuses.append(first.status)
+    values[0] = -first.value if first.status != "error" else np.nan
+    if first.status == "infeasible":
+        return np.full(k, -np.inf), tuple(["infeasible"] * k)
+    h = _solver()
+    idx = np.arange(n, dtype=np.int32)
+    for j in range(1, k):
+        h.changeColsCost(n, idx, -D[j])
+        h.run()
+        status = _local.status.get(h.getModelStatus(), "error")
+        if status == "optimal":
+            values[j] = float(D[j] @ np.array(h.getSolution().col_value))
+        else:  # anything unusual: solve this direction from scratch (retries, disambiguation)
+            res = solve_lp(-D[j], A, b)
+            status = res.status
+            values[j] = -res.value if status != "error" else np.nan
+        statuses.append(status)  # type: ignore[arg-type]
+    return values, tuple(statuses)

@@ -1,0 +1,510 @@
+"""Exact operations on H-polytopes ``P = {x ∈ Rⁿ : A x ≤ b}`` in any dimension (DESIGN.md §3.1).
+
+Every function is pure and exact up to floating-point rounding and the stated tolerance: no
+operation here approximates a set. LPs go through :mod:`stmpc.geometry.lp` (HiGHS), vertex and
+facet enumeration through :mod:`stmpc.geometry.cdd_adapter` (pycddlib).
+
+Conventions
+
+* ``tol`` is a distance: rows are scaled to unit norm before a slack is compared with it, so
+  ``x ∈ P`` up to ``tol`` means ``A_i x ≤ b_i + tol ‖A_i‖`` for every row.
+* Closed forms are used where they exist (boxes: ``h(d) = d·c + |d|·r``; a cached vertex set:
+  ``h(d) = max_v d·v``); LPs only where nothing cheaper is exact.
+* ``HPolytope.vertices`` (optional, exact vertex set) is used when present and attached to
+  results when it comes for free (affine maps, hulls, projections by vertices, redundancy
+  removal). Use :func:`with_vertices` to compute it once for a set that is queried often
+  (feasible-set members, the disturbance set ``W``).
+* An LP or cdd failure raises :class:`~stmpc.errors.SolverError`; nothing reads a failure as
+  "empty" or "contained". Each predicate documents the safe reading for callers that must
+  continue after such an error.
+* Sets that must be bounded (vertex enumeration, non-invertible affine maps, Minkowski sums)
+  raise ``ValueError`` when they are not.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from stmpc.errors import SolverError
+from stmpc.geometry import cdd_adapter
+from stmpc.geometry.lp import maximize_many, solve_lp
+from stmpc.geometry.polytope import HPolytope
+
+TOL = 1e-9
+_ZERO_ROW = 1e-12
+VERTEX_DIM = 3
+"""Up to this dimension one cdd vertex enumeration is cheaper than a handful of LPs."""
+
+
+# ---------------------------------------------------------------------------------------------
+# small helpers
+
+
+def unit_rows(P: HPolytope, tol: float = TOL) -> tuple[np.ndarray, np.ndarray, bool]:
+    """``(A, b, trivially_empty)``: rows scaled to ``‖A_i‖ = 1``, zero rows dropped.
+
+    ``trivially_empty`` is true when a zero row reads ``0 ≤ b_i`` with ``b_i < −tol``.
+    """
+    A, b = P.A, P.b
+    norms = np.sqrt(np.einsum("ij,ij->i", A, A))
+    zero = norms <= _ZERO_ROW
+    if zero.any():
+        if np.any(b[zero] < -tol):
+            return A[:0], b[:0], True
+        A, b, norms = A[~zero], b[~zero], norms[~zero]
+    return A / norms[:, None], b / norms, False
+
+
+def _dedupe_points(V: np.ndarray, tol: float) -> np.ndarray:
+    """``V`` without points closer than ``tol`` (∞-norm) to an earlier one."""
+    if len(V) <= 1:
+        return V
+    close = np.abs(V[:, None, :] - V[None, :, :]).max(axis=2) <= tol
+    first = np.argmax(close, axis=1)  # index of the first point each one coincides with
+    return V[first == np.arange(len(V))]
+
+
+def _dedupe_rows(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Unit rows with equal normals merged into the tightest one."""
+    if len(b) <= 1:
+        return A, b
+    _, inverse = np.unique(np.round(A, 12), axis=0, return_inverse=True)
+    inverse = inverse.reshape(-1)
+    if inverse.max() + 1 == len(b):
+        return A, b
+    best = np.full(inverse.max() + 1, np.inf)
+    np.minimum.at(best, inverse, b)
+    first = np.unique(inverse, return_index=True)[1]
+    return A[first], best
+
+
+def box_bounds(P: HPolytope) -> tuple[np.ndarray, np.ndarray] | None:
+    """``(lower, upper)`` when every row of ``P`` bounds a single coordinate, else ``None``.
+
+    Detects boxes written in any row order and scaling (``HPolytope.box`` and others). An
+    unbounded coordinate gives ``None``; ``lower > upper`` somewhere means ``P`` is empty.
+    """
+    A = P.A
+    m, n = A.shape
+    if m < 2 * n:
+        return None
+    nz = A != 0.0
+    if not np.all(nz.sum(axis=1) == 1):
+        return None
+    col = np.argmax(nz, axis=1)
+    val = A[np.arange(m), col]
+    bound = P.b / val
+    upper = np.full(n, np.inf)
+    lower = np.full(n, -np.inf)
+    pos = val > 0
+    np.minimum.at(upper, col[pos], bound[pos])
+    np.maximum.at(lower, col[~pos], bound[~pos])
+    if not (np.all(np.isfinite(upper)) and np.all(np.isfinite(lower))):
+        return None
+    return lower, upper
+
+
+def affine_frame(V: np.ndarray, tol: float = TOL) -> tuple[np.ndarray, np.ndarray]:
+    """``(x0, N)`` with ``aff(V) = {x0 + N z}``; ``N`` has orthonormal columns, shape ``(n, d)``.
+
+    ``d`` counts the principal directions along which the points spread by more than ``tol``.
+    """
+    x0 = V.mean(axis=0)
+    C = V - x0
+    if len(V) <= 1:
+        return x0, np.zeros((V.shape[1], 0))
+    _, _, Wt = np.linalg.svd(C, full_matrices=False)
+    proj = C @ Wt.T
+    widths = proj.max(axis=0) - proj.min(axis=0)
+    return x0, Wt[widths > tol].T
+
+
+# ---------------------------------------------------------------------------------------------
+# LP-based queries
+
+
+def chebyshev_ball(P: HPolytope, tol: float = TOL) -> tuple[np.ndarray, float]:
+    """Centre and radius of the largest ball in ``P``: ``max r  s.t.  A_i x + r‖A_i‖ ≤ b_i``.
+
+    One LP in ``n + 1`` variables with ``r`` free, so the optimum is the signed depth of the
+    deepest point. The radius is ``−inf`` when ``P`` is empty (depth below ``−tol``; the centre
+    is then the least-violating point), ``0`` for a nonempty set without interior and ``+inf``
+    when ``P`` contains arbitrarily large balls (the centre is then inside a unit ball in
+    ``P``). Raises :class:`SolverError` if the LP fails.
+    """
+    n = P.dim
+    A, b, empty = unit_rows(P, tol)
+    if empty:
+        return np.full(n, np.nan), -np.inf
+    if A.shape[0] == 0:
+        return np.zeros(n), np.inf
+    c = np.zeros(n + 1)
+    c[-1] = -1.0
+    G = np.hstack([A, np.ones((A.shape[0], 1))])
+    res = solve_lp(c, G, b)
+    if res.status == "unbounded":
+        capped = solve_lp(c, G, b, bounds=[(None, None)] * n + [(None, 1.0)])
+        if capped.status != "optimal":
+            raise SolverError(f"Chebyshev LP (capped) ended with status {capped.status!r}")
+        return capped.x[:n], np.inf
+    if res.status != "optimal":
+        raise SolverError(f"Chebyshev LP ended with status {res.status!r}")
+    radius = float(res.x[-1])
+    if radius < -tol:
+        return res.x[:n], -np.inf
+    return res.x[:n], max(radius, 0.0)
+
+
+def is_empty(P: HPolytope, tol: float = TOL) -> bool:
+    """Whether no ``x`` satisfies ``A_i x ≤ b_i + tol‖A_i‖`` (Chebyshev depth below ``−tol``).
+
+    Uses the cached vertices when present (empty iff none). On :class:`SolverError` a belief
+    (outer approximation) must keep the piece (read "not empty"); a feasible set (inner
+    approximation) must drop it (read "empty").
+    """
+    if P.vertices is not None:
+        return len(P.vertices) == 0
+    return chebyshev_ball(P, tol)[1] == -np.inf
+
+
+def has_interior(P: HPolytope, tol: float = TOL) -> bool:
+    """Whether ``P`` contains a ball of radius ``> tol`` (Chebyshev radius, one LP).
+
+    A cached vertex set spanning fewer than ``n`` dimensions answers ``False`` without an LP.
+    On :class:`SolverError`, read "has interior" when an overlap would make something unsafe
+    (determinacy), "no interior" only where dropping the set errs on the safe side.
+    """
+    if P.vertices is not None:
+        if len(P.vertices) <= P.dim:
+            return False
+        if affine_frame(P.vertices, tol)[1].shape[1] < P.dim:
+            return False
+    return chebyshev_ball(P, tol)[1] > tol
+
+
+def contains_point(P: HPolytope, x: np.ndarray, tol: float = TOL) -> np.ndarray | bool:
+    """Whether ``A_i x ≤ b_i + tol‖A_i‖`` for all rows; ``x`` is ``(n,)`` or ``(k, n)``."""
+    A, b, empty = unit_rows(P, tol)
+    x = np.asarray(x, dtype=float)
+    if empty:
+        return np.zeros(x.shape[:-1], dtype=bool) if x.ndim > 1 else False
+    if A.shape[0] == 0:
+        return np.ones(x.shape[:-1], dtype=bool) if x.ndim > 1 else True
+    inside = np.all(x @ A.T <= b + tol, axis=-1)
+    return inside if x.ndim > 1 else bool(inside)
+
+
+def _try_vertices(P: HPolytope, tol: float) -> np.ndarray | None:
+    """Vertices of ``P`` (cached or by cdd), or ``None`` when ``P`` is unbounded."""
+    try:
+        return vertices(P, tol)
+    except ValueError:
+        return None
+
+
+def support(P: HPolytope, directions: np.ndarray, tol: float = TOL) -> np.ndarray:
+    """Support function ``h_P(d) = max_{x∈P} d·x`` for the rows of ``directions`` ``(k, n)``.
+
+    Returns shape ``(k,)``: ``−inf`` everywhere for an empty ``P``, ``+inf`` where ``P`` is
+    unbounded. Cached vertices or a box give closed forms; in dimension ≤ 3 the vertices are
+    enumerated once (cdd) for two or more directions; otherwise one warm-started LP each.
+    """
+    D = np.atleast_2d(np.asarray(directions, dtype=float))
+    if P.vertices is not None:
+        if len(P.vertices) == 0:
+            return np.full(len(D), -np.inf)
+        return (P.vertices @ D.T).max(axis=0)
+    box = box_bounds(P)
+    if box is not None:
+        lower, upper = box
+        if np.any(lower > upper):
+            return np.full(len(D), -np.inf)
+        return D @ ((lower + upper) / 2) + np.abs(D) @ ((upper - lower) / 2)
+    if P.dim <= VERTEX_DIM and len(D) >= 2:
+        V = _try_vertices(P, tol)
+        if V is not None:
+            return (V @ D.T).max(axis=0) if len(V) else np.full(len(D), -np.inf)
+    values, statuses = maximize_many(P.A, P.b, D)
+    if "error" in statuses:
+        raise SolverError("support LP failed")
+    return values
+
+
+def bounding_box(P: HPolytope, tol: float = TOL) -> tuple[np.ndarray, np.ndarray]:
+    """Tightest box ``[lower, upper]`` around ``P`` from ``h_P(±e_i)`` (2n LPs at most).
+
+    An empty ``P`` gives ``lower = +inf``, ``upper = −inf``.
+    """
+    n = P.dim
+    eye = np.eye(n)
+    h = support(P, np.vstack([eye, -eye]), tol)
+    return -h[n:], h[:n]
+
+
+def is_subset(inner: HPolytope, outer: HPolytope, tol: float = TOL) -> bool:
+    """``inner ⊆ outer``: ``max_{x ∈ inner} a_i·x ≤ b_i + tol`` for every unit row of ``outer``.
+
+    Exact. The empty set is a subset of everything. With vertices of ``inner`` (cached, or
+    enumerated in dimension ≤ 3) it is one matrix product; otherwise one LP per row of
+    ``outer``. On :class:`SolverError` a safety check must read "not a subset".
+    """
+    Ao, bo, outer_empty = unit_rows(outer, tol)
+    V = inner.vertices
+    if V is None and inner.dim <= VERTEX_DIM:
+        V = _try_vertices(inner, tol)
+    if V is not None:
+        if len(V) == 0:
+            return True
+        if outer_empty:
+            return False
+        return bool(np.all(V @ Ao.T <= bo + tol))
+    if outer_empty:
+        return is_empty(inner, tol)
+    if Ao.shape[0] == 0:
+        return True
+    values, statuses = maximize_many(inner.A, inner.b, Ao)
+    if "error" in statuses:
+        raise SolverError("subset LP failed")
+    return bool(np.all(values <= bo + tol))
+
+
+# ---------------------------------------------------------------------------------------------
+# representation changes
+
+
+def vertices(P: HPolytope, tol: float = TOL) -> np.ndarray:
+    """The vertices of the bounded polytope ``P``, shape ``(k, n)`` (``k = 0`` if empty).
+
+    Cached vertices are returned as they are; otherwise cdd enumerates them (lower-dimensional
+    polytopes included: a point gives one vertex, a segment two). Raises ``ValueError`` for an
+    unbounded ``P``.
+    """
+    if P.vertices is not None:
+        return P.vertices
+    n = P.dim
+    A, b, empty = unit_rows(P, tol)
+    if empty:
+        return np.zeros((0, n))
+    if A.shape[0] == 0:
+        raise ValueError("vertices: the polyhedron is unbounded (no constraint)")
+    points, rays, lines = cdd_adapter.h_to_v(A, b)
+    if len(rays) or len(lines):
+        raise ValueError("vertices: the polyhedron is unbounded")
+    return _dedupe_points(points, tol)
+
+
+def with_vertices(P: HPolytope, tol: float = TOL) -> HPolytope:
+    """``P`` with its vertex set attached (same H-representation)."""
+    if P.vertices is not None:
+        return P
+    return HPolytope(P.A, P.b, vertices=vertices(P, tol))
+
+
+def _is_vertex(V: np.ndarray, A: np.ndarray, b: np.ndarray, full_dim: bool, tol: float
+               ) -> np.ndarray:
+    """Which points of ``V`` (all in ``{A x ≤ b}``, unit rows) are vertices of it.
+
+    A point is a vertex iff its active rows have rank ``n``. For full-dimensional polytopes in
+    ``n ≤ 3`` this is the same as having ``n`` or more active facets.
+    """
+    n = V.shape[1]
+    active = np.abs(V @ A.T - b) <= max(tol, 1e-9)
+    if full_dim and n <= 3:
+        return active.sum(axis=1) >= n
+    return np.array([np.linalg.matrix_rank(A[row], tol=1e-9) == n if row.sum() >= n else False
+                     for row in active], dtype=bool)
+
+
+def from_vertices(V: np.ndarray, tol: float = TOL) -> HPolytope:
+    """The convex hull of the points ``V`` ``(k, n)`` as an H-polytope with its vertices cached.
+
+    Exact (cdd). A lower-dimensional hull keeps its affine hull as pairs of opposite
+    inequalities (a point ``p`` gives ``x ≤ p``, ``−x ≤ −p``). ``k = 0`` gives the empty set.
+    Points of ``V`` that are not extreme are dropped from the cache.
+    """
+    V = np.atleast_2d(np.asarray(V, dtype=float))
+    n = V.shape[1]
+    if V.shape[0] == 0:
+        return HPolytope.empty(n)
+    V = _dedupe_points(V, tol)
+    if len(V) == 1:
+        eye = np.eye(n)
+        return HPolytope(np.vstack([eye, -eye]), np.concatenate([V[0], -V[0]]), vertices=V)
+    A, b = cdd_adapter.v_to_h(V)
+    A, b, _ = unit_rows(HPolytope(A, b), tol)
+    full_dim = affine_frame(V, tol)[1].shape[1] == n
+    keep = _is_vertex(V, A, b, full_dim, tol)
+    return HPolytope(A, b, vertices=V[keep])
+
+
+def remove_redundancy(P: HPolytope, tol: float = TOL) -> HPolytope:
+    """An equivalent H-representation with unit rows and no redundant row.
+
+    Zero rows are dropped (or make the result :meth:`HPolytope.empty`), rows are normalised and
+    equal normals merged; then, for a bounded ``P``, the facets are the rows active at ``≥ n``
+    affinely independent vertices (vertices by cdd, attached to the result); a
+    lower-dimensional ``P`` is rebuilt from its vertices (its affine hull as pairs of opposite
+    rows); an unbounded ``P`` goes through cdd's canonicalisation.
+    """
+    n = P.dim
+    A, b, empty = unit_rows(P, tol)
+    if empty:
+        return HPolytope.empty(n)
+    if A.shape[0] == 0:
+        return HPolytope(A, b)
+    A, b = _dedupe_rows(A, b)
+    V = P.vertices
+    if V is None:
+        points, rays, lines = cdd_adapter.h_to_v(A, b)
+        if len(rays) or len(lines):
+            A2, b2 = cdd_adapter.canonical_h(A, b)
+            A2, b2, empty = unit_rows(HPolytope(A2, b2), tol)
+            return HPolytope.empty(n) if empty else HPolytope(A2, b2)
+        V = _dedupe_points(points, tol)
+    if len(V) == 0:
+        return HPolytope.empty(n)
+    if affine_frame(V, tol)[1].shape[1] < n:
+        return from_vertices(V, tol)
+    active = np.abs(V @ A.T - b) <= max(tol, 1e-9)
+    facet = active.sum(axis=0) >= n
+    if n >= 4:
+        for i in np.flatnonzero(facet):
+            pts = V[active[:, i]]
+            facet[i] = np.linalg.matrix_rank(pts[1:] - pts[0], tol=tol) == n - 1
+    return HPolytope(A[facet], b[facet], vertices=V)
+
+
+# ---------------------------------------------------------------------------------------------
+# set operations
+
+
+def intersection(P: HPolytope, Q: HPolytope, reduce: bool = False, tol: float = TOL
+                 ) -> HPolytope:
+    """``P ∩ Q`` (stacked rows); with ``reduce=True`` also :func:`remove_redundancy`."""
+    R = HPolytope(np.vstack([P.A, Q.A]), np.concatenate([P.b, Q.b]))
+    return remove_redundancy(R, tol) if reduce else R
+
+
+def split_by_halfspace(P: HPolytope, a: np.ndarray, b: float
+                       ) -> tuple[HPolytope, HPolytope]:
+    """``(P ∩ {a·x ≤ b}, P ∩ {a·x ≥ b})``: closed halves sharing the hyperplane ``a·x = b``."""
+    a = np.asarray(a, dtype=float).reshape(1, -1)
+    lower = HPolytope(np.vstack([P.A, a]), np.append(P.b, b))
+    upper = HPolytope(np.vstack([P.A, -a]), np.append(P.b, -b))
+    return lower, upper
+
+
+def affine_map(P: HPolytope, M: np.ndarray, c: np.ndarray | None = None) -> HPolytope:
+    """The image ``{M x + c : x ∈ P}``; ``M`` has shape ``(p, n)``, ``c`` shape ``(p,)``.
+
+    Invertible square ``M``: directly ``{y : A M⁻¹ (y − c) ≤ b}`` (cached vertices mapped
+    along). Otherwise the image of the vertices, hulled (``P`` must then be bounded).
+    """
+    M = np.atleast_2d(np.asarray(M, dtype=float))
+    p, n = M.shape
+    if n != P.dim:
+        raise ValueError(f"affine_map: M is {M.shape} but P lives in R^{P.dim}")
+    c = np.zeros(p) if c is None else np.asarray(c, dtype=float).reshape(p)
+    if p == n and np.linalg.cond(M) < 1e10:
+        A2 = np.linalg.solve(M.T, P.A.T).T
+        V2 = None if P.vertices is None else P.vertices @ M.T + c
+        return HPolytope(A2, P.b + A2 @ c, vertices=V2)
+    V = vertices(P)
+    if len(V) == 0:
+        return HPolytope.empty(p)
+    return from_vertices(V @ M.T + c)
+
+
+def minkowski_sum(P: HPolytope, Q: HPolytope, tol: float = TOL) -> HPolytope:
+    """``P ⊕ Q = {p + q}``, exact: the hull of all sums of vertices (cdd), vertices cached.
+
+    Both must be bounded. An empty operand gives the empty set.
+    """
+    if P.dim != Q.dim:
+        raise ValueError("minkowski_sum: dimensions differ")
+    VP, VQ = vertices(P, tol), vertices(Q, tol)
+    if len(VP) == 0 or len(VQ) == 0:
+        return HPolytope.empty(P.dim)
+    sums = (VP[:, None, :] + VQ[None, :, :]).reshape(-1, P.dim)
+    return from_vertices(sums, tol)
+
+
+def pontryagin_difference(P: HPolytope, W: HPolytope, tol: float = TOL) -> HPolytope:
+    """``P ⊖ W = {x : x + W ⊆ P} = {x : A_i x ≤ b_i − h_W(A_i)}`` (exact, unit rows of ``P``).
+
+    ``h_W`` is closed-form for a box or cached vertices. An empty ``W`` gives ``Rⁿ``; a ``W``
+    unbounded along some row of ``P`` gives the empty set. Redundant rows are not removed.
+    """
+    A, b, empty = unit_rows(P, tol)
+    n = P.dim
+    if empty:
+        return HPolytope.empty(n)
+    if A.shape[0] == 0:
+        return HPolytope(A, b)
+    h = support(W, A, tol)
+    if np.all(h == -np.inf):
+        return HPolytope.whole_space(n)
+    if np.any(h == np.inf):
+        return HPolytope.empty(n)
+    return HPolytope(A, b - h)
+
+
+def project(P: HPolytope, keep: int, tol: float = TOL) -> HPolytope:
+    """The projection ``{x_{1:keep} : x ∈ P}`` of ``P ⊂ Rⁿ`` onto its first ``keep`` coordinates.
+
+    Exact. In dimension ``n ≤ 4`` (and for bounded ``P``) the vertices are enumerated,
+    projected and hulled (result minimal, vertices cached); otherwise cdd's block elimination
+    followed by canonicalisation. Measured (``scripts/bench_geometry.py``): the vertex route is
+    ~2× faster for n = 3 (2+1), block elimination ~1.3× faster for n = 6 (4+2).
+    """
+    n = P.dim
+    if not 1 <= keep <= n:
+        raise ValueError(f"project: keep must be in 1..{n}, got {keep}")
+    if keep == n:
+        return P
+    if P.vertices is not None:
+        return from_vertices(P.vertices[:, :keep], tol)
+    A, b, empty = unit_rows(P, tol)
+    if empty:
+        return HPolytope.empty(keep)
+    if A.shape[0] == 0:
+        return HPolytope.whole_space(keep)
+    if n <= 4:
+        points, rays, lines = cdd_adapter.h_to_v(A, b)
+        if not (len(rays) or len(lines)):
+            if len(points) == 0:
+                return HPolytope.empty(keep)
+            return from_vertices(points[:, :keep], tol)
+    A2, b2 = cdd_adapter.eliminate(A, b, list(range(keep, n)))
+    A2, b2 = cdd_adapter.canonical_h(A2, b2)
+    A2, b2, empty = unit_rows(HPolytope(A2, b2), tol)
+    return HPolytope.empty(keep) if empty else HPolytope(A2, b2)
+
+
+def preimage_robust(
+    S: HPolytope,
+    A: np.ndarray,
+    B: np.ndarray,
+    U: HPolytope,
+    W: HPolytope | None,
+    tol: float = TOL,
+) -> HPolytope:
+    """Robust one-step preimage ``RPre(S) = {x : ∃u ∈ U, A x + B u ⊕ W ⊆ S}`` (DESIGN.md §3.1).
+
+    Computed exactly as the projection onto ``x`` of the lifted polytope
+    ``{(x, u) : A_S (A x + B u) ≤ b_S − h_W(A_S),  A_U u ≤ b_U}``, i.e. of
+    ``A x + B u ∈ S ⊖ W``, ``u ∈ U``. ``A`` is ``(n, n)``, ``B`` ``(n, m)``, ``U ⊂ Rᵐ``,
+    ``W ⊂ Rⁿ`` (``None``: no disturbance). Not intersected with the state constraints.
+    """
+    A = np.atleast_2d(np.asarray(A, dtype=float))
+    B = np.asarray(B, dtype=float).reshape(A.shape[0], -1)
+    n, m = B.shape
+    target = S if W is None else pontryagin_difference(S, W, tol)
+    AS, bS, empty = unit_rows(target, tol)
+    if empty:
+        return HPolytope.empty(n)
+    lifted = HPolytope(
+        np.vstack([np.hstack([AS @ A, AS @ B]), np.hstack([np.zeros((U.n_constraints, n)), U.A])]),
+        np.concatenate([bS, U.b]),
+    )
+    return project(lifted, n, tol)
