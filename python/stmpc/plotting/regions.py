@@ -63,7 +63,8 @@ def first_state_interval(formula: StateFormula, dim: int) -> tuple[float, float]
     return lower, upper
 
 
-def _same(first: tuple[float, float], second: tuple[float, float]) -> bool:
+def same_interval(first: tuple[float, float], second: tuple[float, float]) -> bool:
+    """Whether two intervals have the same ends (relative tolerance :data:`TOLERANCE`)."""
     return all(
         (math.isinf(p) and p == q) or abs(p - q) <= TOLERANCE * max(1.0, abs(p))
         for p, q in zip(first, second, strict=True)
@@ -108,7 +109,7 @@ def region_boxes(scenario) -> list[RegionBox]:
         interval = first_state_interval(parse_state_formula(text, scenario.state_names), dim)
         if interval is None:
             continue
-        windows = [w for other, w in used if _same(interval, other)]
+        windows = [w for other, w in used if same_interval(interval, other)]
         if windows:
             boxes.append(RegionBox(name, interval[0], interval[1], _merge(windows)))
     return boxes
