@@ -1,0 +1,41 @@
+# Arrays at the language boundary.
+#
+# juliacall hands NumPy arrays over as `PyArray`s (views with NumPy's row-major strides and
+# element types); every exported function copies its inputs into native `Float64` arrays first.
+
+_matrix(A::AbstractMatrix) = Matrix{Float64}(A)
+
+_vector(b::AbstractVector) = Vector{Float64}(b)
+
+# `{x ∈ ℝⁿ : 0·x ≤ -1}`: how an empty result is written in `n` dimensions.
+_empty_hrep(n::Integer) = (zeros(1, n), [-1.0])
+
+# The simple H-representation `(A, b)` of a polyhedral LazySets set in `n` dimensions.
+# `tosimplehrep(constraints)` returns a 0×0 matrix for an empty list, hence the explicit case.
+function _hrep(X, n::Integer)
+    clist = constraints_list(X)
+    if isempty(clist)
+        return (zeros(0, n), zeros(0))
+    end
+    A, b = tosimplehrep(clist)
+    return (Matrix{Float64}(A), Vector{Float64}(b))
+end
+
+# The polytopes `(A_k, b_k)` of a row-stacked list; `counts[k]` rows each.
+function _blocks(A_all::AbstractMatrix, b_all::AbstractVector, counts::AbstractVector)
+    A = _matrix(A_all)
+    b = _vector(b_all)
+    size(A, 1) == length(b) ||
+        throw(ArgumentError("A has $(size(A, 1)) rows but b has $(length(b)) entries"))
+    blocks = Tuple{Matrix{Float64}, Vector{Float64}}[]
+    start = 1
+    for count in counts
+        count >= 0 || throw(ArgumentError("negative row count $count"))
+        stop = start + Int(count) - 1
+        push!(blocks, (A[start:stop, :], b[start:stop]))
+        start = stop + 1
+    end
+    start == size(A, 1) + 1 ||
+        throw(ArgumentError("row counts add up to $(start - 1), not $(size(A, 1))"))
+    return blocks
+end

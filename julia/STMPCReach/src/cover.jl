@@ -1,0 +1,61 @@
+"""
+    is_covered_hrep(A_P, b_P, A_members, b_members, counts, tol) -> Bool
+
+Exact cover test `P ⊆ S_1 ∪ … ∪ S_J` up to measure zero (safety, DESIGN.md §3.1), for
+`P = {x : A_P x ≤ b_P}` and members `S_j = {x : C_j x ≤ d_j}` row-stacked in `A_members`,
+`b_members` (`counts[j]` rows each).
+
+### Algorithm
+
+Region difference, the same recursion as the Python backend's cover test: a remainder `R`
+without interior is covered; otherwise, with `S_j = {c_kᵀ x ≤ d_k, k = 1, …, K}`,
+
+    R ∖ S_j = ⋃_k  R ∩ {c_iᵀ x ≤ d_i, i < k} ∩ {c_kᵀ x ≥ d_k}
+
+and each of these (disjoint up to boundaries) parts must be covered by `S_{j+1}, …, S_J`.
+A member whose intersection with `R` has no interior is skipped. Interior is decided by
+`has_interior_hrep`, which answers `true` on a solver failure, so a failure can only make a
+part "uncovered": the test never answers `true` for a set that is not covered.
+"""
+function is_covered_hrep(
+    A_P::AbstractMatrix,
+    b_P::AbstractVector,
+    A_members::AbstractMatrix,
+    b_members::AbstractVector,
+    counts::AbstractVector,
+    tol::Real,
+)
+    members = _blocks(A_members, b_members, counts)
+    return _covered(_matrix(A_P), _vector(b_P), members, 1, tol)
+end
+
+# Whether `{x : A x ≤ b}` is covered by `members[j:end]` up to measure zero.
+function _covered(
+    A::Matrix{Float64},
+    b::Vector{Float64},
+    members::Vector{Tuple{Matrix{Float64}, Vector{Float64}}},
+    j::Int,
+    tol::Real,
+)
+    if !has_interior_hrep(A, b, tol)
+        return true
+    end
+    if j > length(members)
+        return false
+    end
+    C, d = members[j]
+    if !has_interior_hrep(vcat(A, C), vcat(b, d), tol)
+        return _covered(A, b, members, j + 1, tol)
+    end
+    A_rest, b_rest = A, b
+    for k in axes(C, 1)
+        outside_A = vcat(A_rest, -C[k:k, :])
+        outside_b = vcat(b_rest, -d[k])
+        if !_covered(outside_A, outside_b, members, j + 1, tol)
+            return false
+        end
+        A_rest = vcat(A_rest, C[k:k, :])
+        b_rest = vcat(b_rest, d[k])
+    end
+    return true
+end

@@ -1,0 +1,120 @@
+"""
+    step_hrep(A_P, b_P, A, Bu, A_W, b_W) -> (A′, b′)
+
+One-step prediction of a piece (paper Def. 3): the H-representation of the exact set
+`A P ⊕ {B u} ⊕ W` for `P = {x : A_P x ≤ b_P}` and `W = {w : A_W w ≤ b_W}` (both bounded),
+`A` of size `(n, n)` and `Bu = B u` of length `n`. An empty `P` maps to the empty set,
+written `0·x ≤ -1`.
+
+### Algorithm
+
+LazySets, on `HPolytope`s:
+- `linear_map(A, P)`: `{y : A_P A⁻¹ y ≤ b_P}` when `A` is invertible, otherwise the image of
+  `P`'s vertices (a `VPolygon`/`VPolytope`, converted back with `constraints_list`);
+- `translate(AP, Bu)`: shifts every offset, `b ↦ b + A′ Bu`;
+- `minkowski_sum(P, Q; prune=true)` for two `HPolytope`s: projection of the lifted polyhedron
+  `{(x, y) : A_P y ≤ b_P, A_W (x − y) ≤ b_W}` onto `x` (Polyhedra/CDDLib), followed by
+  `remove_redundant_constraints!`; the result is an `HPolytope`.
+"""
+function step_hrep(
+    A_P::AbstractMatrix,
+    b_P::AbstractVector,
+    A::AbstractMatrix,
+    Bu::AbstractVector,
+    A_W::AbstractMatrix,
+    b_W::AbstractVector,
+)
+    n = size(A_P, 2)
+    P = HPolytope(_matrix(A_P), _vector(b_P))
+    if isempty(P)
+        return _empty_hrep(n)
+    end
+    W = HPolytope(_matrix(A_W), _vector(b_W))
+    mapped = HPolytope(constraints_list(linear_map(_matrix(A), P)))
+    shifted = translate(mapped, _vector(Bu))
+    return _hrep(minkowski_sum(shifted, W), n)
+end
+
+"""
+    split_hrep(A_P, b_P, A_cells, b_cells, counts, tol) -> (A_parts, b_parts, sizes, kept)
+
+`P ∩ C_k` for every update cell `C_k` (row-stacked in `A_cells`, `b_cells` with `counts[k]`
+rows each; a cell with no rows is the whole space). `kept[k]` says whether `P ∩ C_k` has a
+nonempty interior (`has_interior_hrep` with `tol`); the kept parts are returned row-stacked in
+`A_parts`, `b_parts`, part `k` having `sizes[k]` rows (`0` when dropped). Dropping the
+measure-zero intersections loses no state that can be told apart: cells share their
+boundaries, and every boundary point belongs to a full-dimensional neighbour (DESIGN.md §3.2).
+"""
+function split_hrep(
+    A_P::AbstractMatrix,
+    b_P::AbstractVector,
+    A_cells::AbstractMatrix,
+    b_cells::AbstractVector,
+    counts::AbstractVector,
+    tol::Real,
+)
+    A = _matrix(A_P)
+    b = _vector(b_P)
+    n = size(A, 2)
+    parts_A = Matrix{Float64}[]
+    parts_b = Vector{Float64}[]
+    sizes = Int[]
+    kept = Bool[]
+    for (C, d) in _blocks(A_cells, b_cells, counts)
+        A_k = vcat(A, C)
+        b_k = vcat(b, d)
+        if has_interior_hrep(A_k, b_k, tol)
+            push!(parts_A, A_k)
+            push!(parts_b, b_k)
+            push!(sizes, length(b_k))
+            push!(kept, true)
+        else
+            push!(sizes, 0)
+            push!(kept, false)
+        end
+    end
+    A_parts = isempty(parts_A) ? zeros(0, n) : reduce(vcat, parts_A)
+    b_parts = isempty(parts_b) ? zeros(0) : reduce(vcat, parts_b)
+    return (A_parts, b_parts, sizes, kept)
+end
+
+"""
+    is_empty_hrep(A, b) -> Bool
+
+Whether `{x : A x ≤ b} = ∅`: LazySets' `isempty(::HPolyhedron)` (a feasibility LP). No rows
+means the whole space (not empty).
+"""
+function is_empty_hrep(A::AbstractMatrix, b::AbstractVector)
+    if size(A, 1) == 0
+        return false
+    end
+    return isempty(HPolyhedron(_matrix(A), _vector(b)))
+end
+
+"""
+    intersection_hrep(A_P, b_P, A_Q, b_Q) -> (A, b)
+
+`P ∩ Q` as the stacked inequalities of both: what LazySets' concrete `intersection` of two
+`HPolyhedron`s does before it prunes. No redundancy removal and no emptiness LP here: callers
+decide emptiness and interior with `is_empty_hrep` / `has_interior_hrep`, so the result is
+always an H-representation (never LazySets' `EmptySet`).
+"""
+function intersection_hrep(
+    A_P::AbstractMatrix,
+    b_P::AbstractVector,
+    A_Q::AbstractMatrix,
+    b_Q::AbstractVector,
+)
+    return (vcat(_matrix(A_P), _matrix(A_Q)), vcat(_vector(b_P), _vector(b_Q)))
+end
+
+"""
+    contains_hrep(A, b, x, tol) -> Bool
+
+Whether the point `x` satisfies `A x ≤ b + tol` (observations carry floating-point error).
+Written out rather than LazySets' `x ∈ P`, whose `_leq` adds a tolerance relative to the
+magnitudes, so that both backends use the same absolute tolerance.
+"""
+function contains_hrep(A::AbstractMatrix, b::AbstractVector, x::AbstractVector, tol::Real)
+    return all(_matrix(A) * _vector(x) .<= _vector(b) .+ tol)
+end
