@@ -1,0 +1,183 @@
+"""Exact branch and bound over the disjunctions of Problem 1, one convex QP per node.
+
+The disjunctions of a :class:`~stmpc.planning.instance.Problem1Instance` are the witness
+instant of every U', the disjuncts of ∨/¬ inside state formulae and the first-input choices
+(DESIGN.md §2, §3.6). A node commits one alternative of some of them; its relaxation is the QP
+
+    min ½ uᵀHu  s.t.  u ∈ box(U),  A[r]·u ≤ β[r] for every committed row r,
+
+which drops the undecided disjunctions and so bounds every completion from below. At a node
+whose optimum ``u*`` already satisfies every pending disjunction (to ``SAT_TOL``), ``u*`` is
+optimal for the whole subtree: it becomes the incumbent. Otherwise the first pending
+disjunction ``u*`` violates is branched on; every child QP is solved at once (an infeasible
+child is dropped), and the children are explored depth first, cheapest bound first. A node
+is pruned when its bound is ``≥ incumbent·(1 − gap)``. The result is the global optimum to
+the QP tolerance (``gap = 0`` up to ``1e-9`` relative by default).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from stmpc.planning.daqp_adapter import RowSwitchedQP
+from stmpc.planning.instance import Problem1Instance, Tree
+
+SAT_TOL = 1e-9
+"""A row counts as satisfied by a relaxed optimum when ``A[r]·u − β[r] ≤ SAT_TOL``."""
+
+
+@dataclass(frozen=True)
+class BnbOutcome:
+    """What the search found: ``status`` "optimal", "infeasible", "time_limit" (incumbent
+    kept) or "no_solution" (time limit, no incumbent); ``u`` ``(N·m,)`` (zeros when none),
+    ``value`` ``½ uᵀHu``, ``nodes`` QPs solved, ``gap`` relative gap at the end."""
+
+    status: str
+    u: np.ndarray
+    value: float
+    nodes: int
+    gap: float
+
+
+class _Checker:
+    """Vectorised test of every disjunction of a tree at a point ``u`` (see :meth:`satisfied`)."""
+
+    def __init__(self, tree: Tree, A: np.ndarray, beta: np.ndarray):
+        self.A = A
+        self.beta = beta
+        dummy = A.shape[0]
+        cat, starts, first = [], [], [0]
+        self.alt_rows: list[np.ndarray] = []
+        self.alt_subs: list[tuple[int, ...]] = []
+        nested: list[tuple[int, list[int]]] = []
+        pos = 0
+        for d, alts in enumerate(tree.alternatives):
+            with_subs = []
+            for rows, subs in alts:
+                j = len(self.alt_rows)
+                self.alt_rows.append(rows)
+                self.alt_subs.append(subs)
+                starts.append(pos)
+                cat.append(rows)
+                cat.append(np.array([dummy]))
+                pos += rows.shape[0] + 1
+                if subs:
+                    with_subs.append(j)
+            first.append(len(self.alt_rows))
+            if with_subs:
+                nested.append((d, with_subs))
+        self.cat = np.concatenate(cat) if cat else np.zeros(0, dtype=np.int64)
+        self.starts = np.array(starts, dtype=np.int64)
+        self.first = np.array(first, dtype=np.int64)
+        self.nested = nested
+        self.n_disj = len(tree.alternatives)
+
+    def satisfied(self, u: np.ndarray) -> np.ndarray:
+        """Whether each disjunction holds at ``u`` (rows to ``SAT_TOL``), shape ``(D,)``."""
+        if not self.n_disj:
+            return np.zeros(0, dtype=bool)
+        slack = np.append(self.A @ u - self.beta, -np.inf)
+        alt_viol = np.maximum.reduceat(slack[self.cat], self.starts)
+        alt_ok = alt_viol <= SAT_TOL
+        disj_ok = np.logical_or.reduceat(alt_ok, self.first[:-1])
+        for d, alts in self.nested:  # increasing d: sub-disjunctions are already final
+            for j in alts:
+                alt_ok[j] = alt_ok[j] and all(disj_ok[s] for s in self.alt_subs[j])
+            disj_ok[d] = alt_ok[self.first[d]:self.first[d + 1]].any()
+        return disj_ok
+
+
+def solve_bnb(inst: Problem1Instance, H: np.ndarray, *, gap: float = 1e-9,
+              deadline: float = float("inf")) -> BnbOutcome:
+    """Minimise ``½ uᵀHu`` over Problem 1 (``H`` ``(N·m, N·m)`` positive definite).
+
+    ``deadline`` is a :func:`time.perf_counter` value after which the search stops; the
+    outcome's ``value`` is ``½ uᵀHu``.
+    """
+    d = inst.n_vars
+    qp = RowSwitchedQP(H, np.zeros(d), inst.A, inst.u_lower, inst.u_upper)
+    return _search(qp, inst, inst.A, inst.beta, d, gap, deadline)
+
+
+def maximise_margin_bnb(inst: Problem1Instance, *, gap: float = 1e-9,
+                        deadline: float = float("inf")) -> BnbOutcome:
+    """The largest margin ``ρ`` for which Problem 1 is feasible (``inst.margin`` is ``None``).
+
+    Same search over ``(u, ρ)`` with the rows ``A[r]·u + shift[r]·ρ ≤ β⁰[r]``, every node an
+    LP ``max ρ`` (DAQP), ``ρ`` within :meth:`Problem1Instance.margin_bounds`. The outcome's
+    ``value`` is ``ρ*`` and ``u`` has the inputs only.
+    """
+    if inst.margin is not None:
+        raise ValueError("maximising the margin needs an instance with a variable margin")
+    lo, hi = inst.margin_bounds()
+    d = inst.n_vars
+    A = np.hstack([inst.A, inst.shift[:, None]])
+    f = np.zeros(d + 1)
+    f[-1] = -1.0
+    lp = RowSwitchedQP(None, f, A, np.append(inst.u_lower, lo), np.append(inst.u_upper, hi))
+    out = _search(lp, inst, A, inst.beta0, d + 1, gap, deadline)
+    return BnbOutcome(out.status, out.u[:d], -out.value, out.nodes, out.gap)
+
+
+def _search(solver: RowSwitchedQP, inst: Problem1Instance, A: np.ndarray, beta: np.ndarray,
+            d: int, gap: float, deadline: float) -> BnbOutcome:
+    """Depth-first branch and bound of the module docstring over rows ``A z ≤ beta``."""
+    check = _Checker(inst.tree, A, beta)
+    n_rows = A.shape[0]
+    inf_rows = np.full(n_rows, np.inf)
+
+    def relax(mask: np.ndarray):
+        return solver.solve(np.where(mask, beta, inf_rows))
+
+    def cut(best: float) -> float:
+        return best - gap * abs(best)
+
+    mask0 = np.zeros(n_rows, dtype=bool)
+    mask0[inst.base_rows] = True
+    root = relax(mask0)
+    if root.status != 1:
+        return BnbOutcome("infeasible", np.zeros(d), float("nan"), solver.solves, float("nan"))
+    best_u, best = None, np.inf
+    # stack entries: (bound, mask, pending disjunctions, solution)
+    stack = [(root.value, mask0, tuple(inst.tree.root), root.u)]
+    timed_out = False
+    while stack:
+        if time.perf_counter() > deadline:
+            timed_out = True
+            break
+        bound, mask, pending, z = stack.pop()
+        if bound >= cut(best):
+            continue
+        disj_ok = check.satisfied(z)
+        open_ = [p for p in pending if not disj_ok[p]]
+        if not open_:
+            best, best_u = bound, z
+            continue
+        branch = open_[0]
+        rest = tuple(p for p in pending if p != branch)
+        children = []
+        for j in range(check.first[branch], check.first[branch + 1]):
+            child_mask = mask.copy()
+            child_mask[check.alt_rows[j]] = True
+            sol = relax(child_mask)
+            if sol.status != 1 or sol.value >= cut(best):
+                continue
+            child_pending = rest + tuple(s for s in check.alt_subs[j] if s not in rest)
+            ok = check.satisfied(sol.u)
+            if all(ok[p] for p in child_pending):
+                best, best_u = sol.value, sol.u
+                continue
+            children.append((sol.value, child_mask, child_pending, sol.u))
+        children.sort(key=lambda c: -c[0])
+        stack.extend(children)
+    if best_u is None:
+        status = "no_solution" if timed_out else "infeasible"
+        return BnbOutcome(status, np.zeros(d), float("nan"), solver.solves, float("nan"))
+    if timed_out:
+        low = min([best] + [entry[0] for entry in stack])
+        rel = (best - low) / max(abs(best), 1e-12)
+        return BnbOutcome("time_limit", best_u, best, solver.solves, rel)
+    return BnbOutcome("optimal", best_u, best, solver.solves, 0.0)

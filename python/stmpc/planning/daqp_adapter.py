@@ -1,0 +1,89 @@
+"""The one module that imports DAQP (imported lazily): dense convex QPs for the branch and bound.
+
+DAQP solves ``min ½ uᵀHu + fᵀu`` s.t. ``blower ≤ [u; A u] ≤ bupper`` with a dual active-set
+method; ``H`` must be positive definite. Exit flag 1 is optimal, negative flags are failures
+(−1: infeasible).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from stmpc.errors import SolverError
+
+PRIMAL_TOL = 1e-10
+"""Primal feasibility tolerance handed to DAQP (its default, 1e-6, is too loose here)."""
+
+INFEASIBLE = -1
+
+
+@dataclass(frozen=True)
+class QPSolution:
+    """One QP answer: ``status`` 1 (optimal) or −1 (infeasible); ``u`` and ``value`` are
+    ``½ uᵀHu + fᵀu`` at the optimum (``nan`` when infeasible)."""
+
+    status: int
+    u: np.ndarray
+    value: float
+
+
+class RowSwitchedQP:
+    """``min ½ uᵀHu + fᵀu`` s.t. ``lower ≤ u ≤ upper`` and ``A[r]·u ≤ b[r]`` for the rows
+    switched on, the others given an infinite bound; one DAQP workspace reused across solves.
+
+    ``H`` ``(d, d)`` positive definite, or ``None`` for a linear program (DAQP then solves it
+    by proximal-point iterations, to its tolerances); ``A`` ``(R, d)``, ``lower``/``upper``
+    ``(d,)`` finite. Every solve starts from an empty working set: in DAQP 0.11 a warm start
+    from a working set holding a row since switched off returned ``nan``.
+    """
+
+    def __init__(self, H: np.ndarray | None, f: np.ndarray, A: np.ndarray, lower: np.ndarray,
+                 upper: np.ndarray):
+        import daqp
+
+        self._daqp = daqp
+        self._H = None if H is None else np.ascontiguousarray(H, dtype=float)
+        self._f = np.ascontiguousarray(f, dtype=float)
+        self._A = np.ascontiguousarray(A, dtype=float)
+        self._d = self._f.shape[0]
+        r = self._A.shape[0]
+        self._bupper = np.concatenate([np.asarray(upper, dtype=float), np.full(r, np.inf)])
+        self._blower = np.concatenate([np.asarray(lower, dtype=float), np.full(r, -np.inf)])
+        self.solves = 0
+        self._sense = np.zeros(self._bupper.shape[0], dtype=np.int32)
+        self._model = None
+        if self._H is None:  # DAQP 0.11's Model.setup rejects H = None: solve afresh each time
+            return
+        self._model = daqp.Model()
+        flag, _ = self._model.setup(self._H, self._f, self._A, self._bupper, self._blower)
+        if flag < 0:
+            raise SolverError(f"DAQP setup failed with exit flag {flag}")
+        settings = self._model.settings
+        settings["primal_tol"] = PRIMAL_TOL
+        self._model.settings = settings
+
+    def solve(self, row_upper: np.ndarray) -> QPSolution:
+        """Solve with ``A u ≤ row_upper`` (``+∞`` switches a row off); shape ``(R,)``."""
+        bupper = self._bupper
+        bupper[self._d:] = row_upper
+        self.solves += 1
+        if self._model is None:
+            u, value, flag, _ = self._daqp.solve(self._H, self._f, self._A, bupper, self._blower,
+                                                 primal_tol=PRIMAL_TOL)
+        else:
+            self._model.update(bupper=bupper, sense=self._sense)
+            u, value, flag, _ = self._model.solve()
+        if flag == 1:
+            return QPSolution(1, np.array(u), float(value))
+        if flag == INFEASIBLE:
+            return QPSolution(INFEASIBLE, np.zeros(self._d), float("nan"))
+        # anything else (cycling, iteration limit): retry from scratch once
+        u, value, flag, _ = self._daqp.solve(self._H, self._f, self._A, bupper, self._blower,
+                                             primal_tol=PRIMAL_TOL)
+        if flag == 1:
+            return QPSolution(1, np.array(u), float(value))
+        if flag == INFEASIBLE:
+            return QPSolution(INFEASIBLE, np.zeros(self._d), float("nan"))
+        raise SolverError(f"DAQP failed on a node QP with exit flag {flag}")
