@@ -154,11 +154,32 @@ def test_builder_rejects_what_is_outside_the_fragment(make, reason):
     assert reason in str(info.value)
 
 
-def test_non_formula_operands_are_left_to_python():
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda: (z >= 1) & 3,
+        lambda: (z >= 1) | "a",
+        lambda: z + "a",
+        lambda: "a" + z,
+        lambda: z - "a",
+        lambda: "a" - z,
+        lambda: z * "a",
+        lambda: z / "a",
+        lambda: "a" / z,
+        lambda: z >= "a",
+        lambda: z <= "a",
+        lambda: z + True,
+    ],
+)
+def test_non_formula_operands_are_left_to_python(make):
     with pytest.raises(TypeError):
-        (z >= 1) & 3  # noqa: B018
-    with pytest.raises(TypeError):
-        z + "a"  # noqa: B018
+        make()
+
+
+def test_task_parts_must_be_temporal_formulae():
+    with pytest.raises(SpecError, match="a task part must be a temporal formula, got int"):
+        task(3)  # type: ignore[arg-type]
+    assert repr(S) == "StateSpace(('z', 'vz'))"
 
 
 def test_builder_connectives_are_binary_like_the_parser():

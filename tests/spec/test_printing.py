@@ -14,6 +14,7 @@ from stmpc.spec.printing import (
     format_predicate,
     format_state_formula,
     format_task,
+    format_temporal,
     without_text,
 )
 
@@ -133,3 +134,14 @@ def test_round_trip_can_fail_when_a_number_is_printed_inexactly():
     value = 0.1 + 0.2
     assert float(f"{value:g}") != value
     assert float(format_number(value)) == value
+
+
+def test_printing_rejects_what_is_not_a_formula():
+    with pytest.raises(TypeError, match="not a state formula"):
+        format_state_formula("z >= 1", NAMES)  # type: ignore[arg-type]
+    with pytest.raises(TypeError, match="not a temporal formula"):
+        format_temporal(TRUE, NAMES)  # type: ignore[arg-type]
+    with pytest.raises(TypeError, match="not a task or formula"):
+        without_text(3)
+    with pytest.raises(ValueError, match="1 coefficients for 2 state names"):
+        format_predicate(Predicate((1.0,), 0.0), NAMES)

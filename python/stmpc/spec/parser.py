@@ -244,10 +244,9 @@ class _Parser:
         while self.at(*_BINARY_TEMPORAL):
             op = self.temporal_operator()
             interval = self.interval(op)
+            if left.temporal is not None:  # "(F[0,1] a) U[0,2] b"; the right side is a body
+                self.nested(left.temporal)
             right = self.body()
-            for side in (left, right):
-                if side.temporal is not None:
-                    self.nested(side.temporal)
             node = _BINARY_TEMPORAL[op.text](interval, left.value, right.value)
             left = _Node((node,), left.start, op.pos)
         return left
@@ -282,9 +281,7 @@ class _Parser:
         if self.at(*_UNARY_TEMPORAL):
             self.temporal_operator()
             interval = self.interval(tok)
-            body = self.body()
-            if body.temporal is not None:
-                self.nested(body.temporal)
+            body = self.body()  # a temporal operator in it fails at once, as nested
             return _Node((_UNARY_TEMPORAL[tok.text](interval, body.value),), tok.pos, tok.pos)
         return self.primary()
 

@@ -136,16 +136,16 @@ def _body(formula: StateFormula, names: tuple[str, ...]) -> str:
 
 def format_temporal(formula: TemporalFormula, state_names: Sequence[str]) -> str:
     """One temporal sub-formula as text, e.g. ``"F[0, 8] (z in [12, 14])"``."""
+    if not isinstance(formula, (Eventually, Always, Until, UntilPrime)):
+        raise TypeError(f"not a temporal formula: {formula!r}")
     names = tuple(state_names)
     window = f"[{formula.interval.a}, {formula.interval.b}]"
     if isinstance(formula, Eventually):
         return f"F{window} {_body(formula.body, names)}"
     if isinstance(formula, Always):
         return f"G{window} {_body(formula.body, names)}"
-    if isinstance(formula, (Until, UntilPrime)):
-        op = "U'" if isinstance(formula, UntilPrime) else "U"
-        return f"{_body(formula.left, names)} {op}{window} {_body(formula.right, names)}"
-    raise TypeError(f"not a temporal formula: {formula!r}")
+    op = "U'" if isinstance(formula, UntilPrime) else "U"
+    return f"{_body(formula.left, names)} {op}{window} {_body(formula.right, names)}"
 
 
 def format_task(task: Task, state_names: Sequence[str]) -> str:
