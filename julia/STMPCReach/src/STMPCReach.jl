@@ -24,13 +24,17 @@ using LazySets:
     minkowski_sum,
     tosimplehrep,
     translate
-# LazySets' concrete Minkowski sum of two `HPolytope`s projects a lifted polyhedron with
-# Polyhedra.jl and CDDLib (`_minkowski_sum_hrep_preprocess` requires both to be loaded), and
-# its linear map of an `HPolytope` by a singular matrix goes through Polyhedra's vertices.
+# Loaded for LazySets, not called here: its concrete Minkowski sum of two `HPolytope`s
+# projects a lifted polyhedron with Polyhedra.jl and CDDLib (`_minkowski_sum_hrep_preprocess`
+# requires both, and CDDLib supplies the default backend through LazySets' CDDLib extension),
+# and its linear map of an `HPolytope` by a singular matrix goes through Polyhedra's vertices.
+# fatou-ignore unused-import
 import CDDLib
+# fatou-ignore unused-import
+import Polyhedra
+
 import HiGHS
 import JuMP
-import Polyhedra
 
 const MOI = JuMP.MOI
 
