@@ -67,6 +67,7 @@ def _solver():
         from highspy import _core
 
         _local.inf = _core.kHighsInf
+        _local.error = _core.HighsStatus.kError
         _local.status = {
             _core.HighsModelStatus.kOptimal: "optimal",
             _core.HighsModelStatus.kInfeasible: "infeasible",
@@ -96,12 +97,15 @@ def _run(c, A, row_lo, row_hi, lo, hi) -> tuple[str, np.ndarray]:
     inf = _local.inf
     m, n = A.shape
     h.clearModel()
-    h.addCols(n, c, np.clip(lo, -inf, inf), np.clip(hi, -inf, inf), 0,
-              _EMPTY_INT, _EMPTY_INT, _EMPTY_FLOAT)
-    if m:
-        h.addRows(m, np.clip(row_lo, -inf, inf), np.clip(row_hi, -inf, inf), m * n,
-                  np.arange(0, m * n, n, dtype=np.int32),
-                  np.tile(np.arange(n, dtype=np.int32), m), A.ravel())
+    loaded = h.addCols(n, c, np.clip(lo, -inf, inf), np.clip(hi, -inf, inf), 0,
+                       _EMPTY_INT, _EMPTY_INT, _EMPTY_FLOAT)
+    if m and loaded != _local.error:
+        loaded = h.addRows(m, np.clip(row_lo, -inf, inf), np.clip(row_hi, -inf, inf), m * n,
+                           np.arange(0, m * n, n, dtype=np.int32),
+                           np.tile(np.arange(n, dtype=np.int32), m), A.ravel())
+    if loaded == _local.error:  # HiGHS refused the data (e.g. |a_ij| ≥ 1e15); a warning
+        # (entries below 1e-9 dropped) is not a refusal
+        return "error", np.full(n, np.nan)
     h.run()
     status = _local.status.get(h.getModelStatus(), "error")
     if status == "error":  # one retry with presolve on, then give up honestly
@@ -141,15 +145,14 @@ def solve_lp(
     c = np.ascontiguousarray(c, dtype=float).reshape(-1)
     n = c.size
     blocks_A, lo_rows, hi_rows = [], [], []
-    if A_ub is not None and np.size(A_ub):
-        A = np.asarray(A_ub, dtype=float).reshape(-1, n)
-        blocks_A.append(A)
-        hi_rows.append(np.asarray(b_ub, dtype=float).reshape(-1))
-        lo_rows.append(np.full(A.shape[0], -np.inf))
-    if A_eq is not None and np.size(A_eq):
-        A = np.asarray(A_eq, dtype=float).reshape(-1, n)
+    if A_ub is not None and b_ub is not None and np.size(b_ub):
+        bub = np.asarray(b_ub, dtype=float).reshape(-1)
+        blocks_A.append(np.asarray(A_ub, dtype=float).reshape(bub.size, n))
+        hi_rows.append(bub)
+        lo_rows.append(np.full(bub.size, -np.inf))
+    if A_eq is not None and b_eq is not None and np.size(b_eq):
         beq = np.asarray(b_eq, dtype=float).reshape(-1)
-        blocks_A.append(A)
+        blocks_A.append(np.asarray(A_eq, dtype=float).reshape(beq.size, n))
         hi_rows.append(beq)
         lo_rows.append(beq)
     if blocks_A:
@@ -160,6 +163,9 @@ def solve_lp(
     else:
         A, row_lo, row_hi = np.zeros((0, n)), np.zeros(0), np.zeros(0)
     lo, hi = _bounds_arrays(bounds, n)
+    if not (np.all(np.isfinite(c)) and np.all(np.isfinite(A))) or np.isnan(
+            np.concatenate([row_lo, row_hi, lo, hi])).any():
+        return LPResult("error", np.full(n, np.nan), np.nan)
     if np.any(row_hi == -np.inf) or np.any(row_lo == np.inf) or np.any(lo > hi):
         return LPResult("infeasible", np.full(n, np.nan), np.inf)
     if n == 0:
@@ -196,6 +202,12 @@ def maximize_many(
     values[0] = -first.value if first.status != "error" else np.nan
     if first.status == "infeasible":
         return np.full(k, -np.inf), tuple(["infeasible"] * k)
+    if first.status == "error":  # no shared model to warm-start from: solve each one
+        for j in range(1, k):
+            res = solve_lp(-D[j], A, b)
+            statuses.append(res.status)
+            values[j] = -res.value if res.status != "error" else np.nan
+        return values, tuple(statuses)
     h = _solver()
     idx = np.arange(n, dtype=np.int32)
     for j in range(1, k):
