@@ -23,7 +23,8 @@ using LazySets:
     linear_map,
     minkowski_sum,
     tosimplehrep,
-    translate
+    translate,
+    ρ
 # Loaded for LazySets, not called here: its concrete Minkowski sum of two `HPolytope`s
 # projects a lifted polyhedron with Polyhedra.jl and CDDLib (`_minkowski_sum_hrep_preprocess`
 # requires both, and CDDLib supplies the default backend through LazySets' CDDLib extension),

@@ -16,6 +16,11 @@ and each of these (disjoint up to boundaries) parts must be covered by `S_{j+1},
 A member whose intersection with `R` has no interior is skipped. Interior is decided by
 `has_interior_hrep`, which answers `true` on a solver failure, so a failure can only make a
 part "uncovered": the test never answers `true` for a set that is not covered.
+
+A nonempty `P` without interior (lower-dimensional, e.g. a single state) has no measure to
+discard: it is declared covered only when one member contains all of it (LazySets' support
+function `ρ(c, P) ≤ d + tol‖c‖` for every row of the member). That is exact for a point and
+conservative (may answer `false`) for a segment covered jointly by several members.
 """
 function is_covered_hrep(
     A_P::AbstractMatrix,
@@ -25,8 +30,42 @@ function is_covered_hrep(
     counts::AbstractVector,
     tol::Real,
 )
+    A = _matrix(A_P)
+    b = _vector(b_P)
     members = _blocks(A_members, b_members, counts)
-    return _covered(_matrix(A_P), _vector(b_P), members, 1, tol)
+    if !has_interior_hrep(A, b, tol)
+        if is_empty_hrep(A, b)
+            return true
+        end
+        return any(member -> _contains_set(A, b, member, tol), members)
+    end
+    return _covered(A, b, members, 1, tol)
+end
+
+# Whether `{x : A x ≤ b} ⊆ {x : C x ≤ d}`: `ρ(c_k, P) ≤ d_k + tol ‖c_k‖` for every row, with
+# LazySets' support function of an `HPolyhedron` (an LP; `Inf` when unbounded). A solver
+# failure answers `false` (not contained).
+function _contains_set(
+    A::Matrix{Float64},
+    b::Vector{Float64},
+    member::Tuple{Matrix{Float64}, Vector{Float64}},
+    tol::Real,
+)
+    C, d = member
+    P = HPolyhedron(A, b)
+    for k in axes(C, 1)
+        c = C[k, :]
+        value = try
+            ρ(c, P)
+        catch err
+            err isa MethodError && rethrow()
+            return false
+        end
+        if !(value <= d[k] + tol * norm(c))
+            return false
+        end
+    end
+    return true
 end
 
 # Whether `{x : A x ≤ b}` is covered by `members[j:end]` up to measure zero.

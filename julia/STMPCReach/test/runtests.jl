@@ -115,7 +115,37 @@ inside(P, x) = contains_hrep(P[1], P[2], x, 1.0e-9)
         @test !is_covered_hrep(P..., zeros(0, 2), zeros(0), Int[], 1.0e-9)
         # a member that is the whole space covers everything
         @test is_covered_hrep(P..., zeros(0, 2), zeros(0), [0], 1.0e-9)
-        # a measure-zero piece is covered (up to measure zero) by anything
-        @test is_covered_hrep(box([3.0, 0.0], [3.0, 1.0])..., stacked(left)..., 1.0e-9)
+        # lower-dimensional pieces have no measure to discard: a point is covered iff some
+        # member contains it; a segment when one member contains all of it
+        @test is_covered_hrep(
+            box([0.5, 0.5], [0.5, 0.5])...,
+            stacked(right, left)...,
+            1.0e-9,
+        )
+        @test !is_covered_hrep(
+            box([3.0, 0.5], [3.0, 0.5])...,
+            stacked(left, right)...,
+            1.0e-9,
+        )
+        @test !is_covered_hrep(box([3.0, 0.0], [3.0, 1.0])..., stacked(left)..., 1.0e-9)
+        @test is_covered_hrep(
+            box([0.2, 1.0], [0.8, 1.0])...,
+            stacked(right, left)...,
+            1.0e-9,
+        )
+        # (conservative) a segment covered only jointly by two members
+        @test !is_covered_hrep(
+            box([0.5, 1.0], [1.5, 1.0])...,
+            stacked(left, right)...,
+            1.0e-9,
+        )
+        # an empty piece is covered
+        @test is_covered_hrep(
+            box([0.0, 1.0], [1.0, 0.0])...,
+            zeros(0, 2),
+            zeros(0),
+            Int[],
+            1.0e-9,
+        )
     end
 end
