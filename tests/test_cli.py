@@ -179,9 +179,13 @@ def test_plan_infeasible_exit_1_with_the_largest_robustness(capsys):
 
 def test_plan_at_a_later_instant_drops_expired_subtasks(capsys):
     code, record = plan_json(capsys, DRONE, "--t", "9")
-    assert code == EXIT_OK
     assert record["indices"] == [2]  # F[0,8] and G[0,8] have ended before t = 9
     assert np.array(record["inputs"]).shape == (11, 1)
+    # From x = [6, 0] at t = 9, three steps of u <= 2.5 with vz <= 5 reach at most
+    # z = 6 + 1.25 + 2.5 + 2.5 = 12.25 at t = 12, where (z in [13,23]) U'[12,20] ... needs
+    # z >= 13: infeasible, and the best robustness is 12.25 - 13 = -0.75.
+    assert code == EXIT_INFEASIBLE
+    assert record["max_robustness"] == pytest.approx(-0.75, abs=1e-6)
 
 
 def test_plan_past_the_horizon_is_an_error(capsys):
@@ -199,3 +203,13 @@ def test_plan_planar_is_feasible(capsys, planar, K):
     np.testing.assert_allclose(states, planar.system.simulate(planar.x0, inputs), atol=1e-9)
     assert record["robustness"] >= K - 1e-7
     assert record["cost"] > 0.0
+
+
+def test_plan_planar_largest_margin_agrees_between_solvers(capsys):
+    # The witness of the final U' needs py >= 3 + K and py <= 4 - K, so K <= 0.5 by geometry;
+    # the bounded inputs make K = 0.4 infeasible, and both solvers find the same largest margin.
+    code, bnb = plan_json(capsys, PLANAR, "--K", "0.4", "--solver", "bnb")
+    assert code == EXIT_INFEASIBLE
+    _, scip = plan_json(capsys, PLANAR, "--K", "0.4", "--solver", "scip")
+    assert 0.3 < bnb["max_robustness"] < 0.4
+    assert bnb["max_robustness"] == pytest.approx(scip["max_robustness"], abs=1e-6)

@@ -244,7 +244,7 @@ def format_plan(scenario: Any, result: Any, t: int, K: float, indices: frozenset
         f"pending sub-tasks {sorted(indices)}",
         f"status      {result.status}" + (f"  ({result.message})" if result.message else ""),
         f"solver      {result.solver}, {result.solve_time * 1e3:.1f} ms, {result.nodes} nodes, "
-        f"gap {_number(result.gap)}",
+        f"gap {float(result.gap):.3g}",
     ]
     if not result.feasible:
         lines.append(
@@ -254,7 +254,7 @@ def format_plan(scenario: Any, result: Any, t: int, K: float, indices: frozenset
         return "\n".join(lines)
     lines += [
         f"cost        {_number(result.cost)}",
-        f"robustness  {_number(result.robustness)} (from t + 1 on: "
+        f"robustness  {_number(result.robustness)} (as constrained, x_t fixed: "
         f"{_number(result.margin_robustness)})",
         "",
         _trajectory_table(scenario, result, t),
