@@ -108,11 +108,13 @@ def package_source(environ: Mapping[str, str] | None = None) -> Path:
 
 
 def locate_julia(environ: Mapping[str, str],
-                 which: Callable[[str], str | None] = shutil.which) -> str | None:
+                 which: Callable[[str], str | None] = shutil.which,
+                 installed: Callable[[], str | None] = _juliapkg_julia) -> str | None:
     """The Julia executable juliacall would start, or ``None``; never starts anything.
 
     Order: ``PYTHON_JULIACALL_EXE``, ``PYTHON_JULIAPKG_EXE``, ``julia`` on the ``PATH``, then
-    juliapkg's own earlier install. A configured name that does not resolve is an error.
+    juliapkg's own earlier install (``installed``). A configured name that does not resolve is
+    an error.
     """
     for key in ("PYTHON_JULIACALL_EXE", "PYTHON_JULIAPKG_EXE"):
         value = environ.get(key)
@@ -121,12 +123,13 @@ def locate_julia(environ: Mapping[str, str],
             if found is None:
                 raise StmpcError(f"{key}={value!r} is not an executable. {_INSTALL_JULIA}")
             return found
-    return which("julia") or _juliapkg_julia()
+    return which("julia") or installed()
 
 
 def preflight(environ: Mapping[str, str] | None = None, *,
               which: Callable[[str], str | None] = shutil.which,
-              find_spec: Callable[[str], object] = importlib.util.find_spec) -> dict[str, str]:
+              find_spec: Callable[[str], object] = importlib.util.find_spec,
+              installed: Callable[[], str | None] = _juliapkg_julia) -> dict[str, str]:
     """Check that the Julia backend can start, without importing juliacall or starting Julia.
 
     Returns the environment variables to set before juliacall is imported
@@ -149,7 +152,7 @@ def preflight(environ: Mapping[str, str] | None = None, *,
         )
     if project and not Path(project).exists():
         raise StmpcError(f"PYTHON_JULIACALL_PROJECT={project!r} does not exist")
-    if locate_julia(environ, which) is None and not allow:
+    if locate_julia(environ, which, installed) is None and not allow:
         raise StmpcError(f"the Julia backend needs Julia, and no Julia executable was found. "
                          f"{_INSTALL_JULIA}")
     package_source(environ)
