@@ -127,10 +127,11 @@ def compute_feasible_sets(scenario, progress: Callable[[int], None] | None = Non
         return preimages[key]
 
     for t in range(T, -1, -1):
+        computed: dict[frozenset[int], list[HPolytope]] = {}
         for indices in form.remaining_sets(t):
             current = [ops.intersection(X, c) for c in geometry.current_constraints(indices, t)]
             candidates: list[HPolytope] = []
-            for cell in geometry.update_cells(indices, t):
+            for cell in geometry.drop_cells(indices, t):
                 if not form.is_remaining_set(cell.outcome, t + 1):
                     continue
                 if t == T:
@@ -145,7 +146,11 @@ def compute_feasible_sets(scenario, progress: Callable[[int], None] | None = Non
                         candidate = ops.intersection(here, pre)
                         if ops.has_interior(candidate):
                             candidates.append(ops.remove_redundancy(candidate))
-            kept = prune_contained(candidates)
+            computed[indices] = candidates
+        # Monotone closure: whoever can complete I can complete any J ⊆ I.
+        for indices, candidates in computed.items():
+            extra = [p for bigger, ps in computed.items() if bigger > indices for p in ps]
+            kept = prune_contained(candidates + extra)
             if kept:
                 members[(t, indices)] = tuple(kept)
         if progress is not None:

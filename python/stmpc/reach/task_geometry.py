@@ -53,7 +53,7 @@ class TaskGeometry:
 
     def __init__(self, form: NormalForm):
         self.form = form
-        self._cells: dict[tuple[frozenset[int], int], tuple[UpdateCell, ...]] = {}
+        self._cells: dict[tuple, tuple[UpdateCell, ...]] = {}
         self._current: dict[tuple[frozenset[int], int], tuple[HPolytope, ...]] = {}
 
     def update_cells(self, indices: frozenset[int], t: int) -> tuple[UpdateCell, ...]:
@@ -73,6 +73,33 @@ class TaskGeometry:
             regions = [inside[i] if i in dropped else outside[i] for i in pending]
             for polytope in _product(regions, dim):
                 cells.append(UpdateCell(polytope, base - dropped))
+        result = tuple(cells)
+        self._cells[key] = result
+        return result
+
+    def drop_cells(self, indices: frozenset[int], t: int) -> tuple[UpdateCell, ...]:
+        """Cells ``∩_{i∈S} W_i`` labelled ``I ∖ S ∖ expiring`` for every subset ``S`` of the
+        pending U' indices, *without* the complements of the others.
+
+        Where a state also lies in ``W_j`` for ``j ∉ S`` the true update drops more; the
+        feasible-set recursion is still sound on these cells because it makes its sets
+        monotone (``𝔛_t^J ⊇ 𝔛_t^I`` for ``J ⊆ I``, see
+        :func:`stmpc.reach.feasible_sets.compute_feasible_sets`). They avoid the product of
+        complement regions, which multiplies the members of the sets.
+        """
+        key = ("drop", indices, t)
+        cached = self._cells.get(key)
+        if cached is not None:
+            return cached
+        form = self.form
+        pending = [i for i in form.pending_until(indices, t) if not form.witness_region(i).is_false]
+        base = indices - form.expiring(indices, t)
+        inside = {i: region_polytopes(form.witness_region(i)) for i in pending}
+        cells: list[UpdateCell] = []
+        for mask in range(1 << len(pending)):
+            dropped = [pending[k] for k in range(len(pending)) if mask >> k & 1]
+            for polytope in _product([inside[i] for i in dropped], form.dim):
+                cells.append(UpdateCell(polytope, base - frozenset(dropped)))
         result = tuple(cells)
         self._cells[key] = result
         return result
