@@ -14,7 +14,8 @@ from stmpc.systems.linear import LinearSystem
 
 def z_in(lo: float, hi: float) -> AndF:
     """``z ∈ [lo, hi]`` over the drone state ``[z, v_z]``."""
-    return AndF((Predicate((1.0, 0.0), lo, f"z >= {lo}"), Predicate((-1.0, 0.0), -hi, f"z <= {hi}")))
+    return AndF((Predicate((1.0, 0.0), lo, f"z >= {lo}"),
+                 Predicate((-1.0, 0.0), -hi, f"z <= {hi}")))
 
 
 def make_drone() -> Scenario:

@@ -25,6 +25,8 @@ import numpy as np
 from stmpc.planning.daqp_adapter import RowSwitchedQP
 from stmpc.planning.instance import Problem1Instance, Tree
 
+_clock = time.perf_counter  # module attribute, so that tests can drive the clock
+
 SAT_TOL = 1e-9
 """A row counts as satisfied by a relaxed optimum when ``A[r]·u − β[r] ≤ SAT_TOL``."""
 
@@ -145,7 +147,7 @@ def _search(solver: RowSwitchedQP, inst: Problem1Instance, A: np.ndarray, beta: 
     stack = [(root.value, mask0, tuple(inst.tree.root), root.u)]
     timed_out = False
     while stack:
-        if time.perf_counter() > deadline:
+        if _clock() > deadline:
             timed_out = True
             break
         bound, mask, pending, z = stack.pop()

@@ -149,13 +149,18 @@ class Planner:
             return "optimal", np.zeros(0), 0, 0.0, ""
         if solver == "bnb":
             out = solve_bnb(inst, self.hessian(inst.t), gap=settings.gap, deadline=deadline)
-            return out.status, out.u, out.nodes, out.gap, ""
-        from stmpc.planning.scip_adapter import solve_scip
+            status, u, nodes, gap, message = out.status, out.u, out.nodes, out.gap, ""
+        else:
+            from stmpc.planning.scip_adapter import solve_scip
 
-        remaining = max(deadline - time.perf_counter(), 1e-3)
-        res = solve_scip(inst, self.scenario.cost, time_limit=remaining, gap=settings.gap,
-                         verbose=settings.verbose)
-        return res.status, res.u, res.nodes, res.gap, res.message
+            remaining = max(deadline - time.perf_counter(), 1e-3)
+            res = solve_scip(inst, self.scenario.cost, time_limit=remaining, gap=settings.gap,
+                             verbose=settings.verbose)
+            status, u, nodes, gap, message = (res.status, res.u, res.nodes, res.gap,
+                                              res.message)
+        if status not in ("optimal", "time_limit"):
+            u = None
+        return status, u, nodes, gap, message
 
     def _max_robustness(self, compiled: CompiledRows, x: np.ndarray,
                         choices: FirstInputChoices, solver: str, settings: PlannerSettings,
