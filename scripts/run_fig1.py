@@ -116,6 +116,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     from stmpc.experiments.scenario_file import load_scenario
     from stmpc.experiments.sweep import Cell, Sweep, run_sweep
     from stmpc.plotting import plot_trajectories
+    from stmpc.plotting.trajectory import region_label
 
     scenario = load_scenario(args.scenario)
     robust = (scenario.controller.robust_first_step if args.robust_first_step is None
@@ -135,15 +136,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     form = scenario.normal_form
     runs = [outcome.runs[r.key] | {"seed": r.seed} for r in outcome.records]
     late, early = choose_pair(runs, form)
-    target_name = target_of(scenario, last_until(form))
+    target_name = region_label(target_of(scenario, last_until(form)))
     mode = "robust first step " + ("on" if robust else "off")
     args.out.mkdir(parents=True, exist_ok=True)
-    labels = [f"trajectory 1 (seed {late['seed']}, {len(late['trigger_times'])} samples)",
-              f"trajectory 2 (seed {early['seed']}, {len(early['trigger_times'])} samples)"]
+    i = last_until(form)
+    labels = [
+        f"trajectory {k} (seed {run['seed']}): {target_name} at t = "
+        f"{witness_instant(form, i, np.asarray(run['states'], dtype=float))}, "
+        f"{len(run['trigger_times'])} samples"
+        for k, run in ((1, late), (2, early))
+    ]
     fig = plot_trajectories(
         scenario, [late, early], labels, ylabel="altitude z [m]",
-        title=f"K = {args.K_a:g}, T_max = {args.T_max} ({mode}): {target_name} reached "
-              "late (1) and early (2); dots: trigger instants")
+        title=f"K = {args.K_a:g}, T_max = {args.T_max}, {mode}; dots: trigger instants")
     fig.savefig(args.out / "fig1a.png")
     run_b = outcome_b.runs[outcome_b.records[0].key] | {"seed": args.seed}
     fig = plot_trajectories(

@@ -86,7 +86,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     fig = plot_cost_vs_threshold(
         series, reference=periodic,
         reference_label=f"periodic MPC (robust first step {'on' if periodic_robust else 'off'})",
-        xlabel="threshold K [m]", ylabel="average cost  J = Σ u_t²",
+        xlabel="threshold K [m]", ylabel=r"average cost $J = \Sigma_t\, u_t^2$",
         title=f"Average cost vs K, T_max = {args.T_max}, {args.runs} runs a point")
     args.out.mkdir(parents=True, exist_ok=True)
     fig.savefig(args.out / "fig2.png")

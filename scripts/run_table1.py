@@ -108,7 +108,8 @@ def _other_events(row: Mapping[str, Any]) -> str:
 
 
 def format_markdown(rows: Sequence[Mapping[str, Any]], *, runs: int, disturbance: str,
-                    wall_time: float | None = None, workers: int | None = None) -> str:
+                    wall_time: float | None = None, workers: int | None = None,
+                    cpu_time: float | None = None) -> str:
     """Table I (both controller modes side by side) and the baseline table, in Markdown."""
     by = {(r["controller"], r["robust_first_step"], r["K"], r["T_max"]): r for r in rows}
     lines = [
@@ -157,6 +158,7 @@ def format_markdown(rows: Sequence[Mapping[str, Any]], *, runs: int, disturbance
     if wall_time is not None:
         lines += ["", f"Wall time {wall_time:.1f} s"
                   + (f" on {workers} worker processes" if workers else "")
+                  + (f", {cpu_time:.1f} s CPU in the workers" if cpu_time is not None else "")
                   + f" (`python scripts/run_table1.py --runs {runs}`)."]
     return "\n".join(lines) + "\n"
 
@@ -210,14 +212,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     wall = time.perf_counter() - start
     workers = args.workers or os.cpu_count()
     text = format_markdown(rows, runs=args.runs, disturbance=args.disturbance, wall_time=wall,
-                           workers=workers)
+                           workers=workers, cpu_time=outcome.cpu_time)
     write_csv(args.out / "table1.csv", rows)
     (args.out / "table1.md").write_text(text, encoding="utf-8")
     print(text)
     print(f"{len(sweep)} runs ({outcome.computed} simulated, {outcome.resumed} resumed, "
-          f"{len(outcome.failures)} failed); sweep {outcome.wall_time:.2f} s; "
-          f"wall time {wall:.2f} s; wrote {args.out / 'table1.csv'} and "
-          f"{args.out / 'table1.md'}")
+          f"{len(outcome.failures)} failed); sweep {outcome.wall_time:.2f} s "
+          f"({outcome.cpu_time:.2f} s CPU in the workers); wall time {wall:.2f} s; "
+          f"wrote {args.out / 'table1.csv'} and {args.out / 'table1.md'}")
     for failure in outcome.failures:
         print(f"run {failure.key} failed:\n{failure.error}", file=sys.stderr)
     return 1 if outcome.failures else 0

@@ -62,13 +62,20 @@ def test_cost_plot_series_band_and_reference(tmp_path):
     fig = plot_cost_vs_threshold({"on": points, "off": points[:2]}, reference=reference,
                                  xlabel="threshold K [m]")
     (ax,) = fig.axes
-    lines = ax.get_lines()
-    assert len(lines) == 3
-    np.testing.assert_array_equal(lines[0].get_xdata(), [0.0, 0.25, 0.5])  # sorted by K
-    np.testing.assert_array_equal(lines[0].get_ydata(), [1.0, 1.25, 1.5])
-    assert lines[2].get_linestyle() == "--"
+    lines = {line.get_label(): line for line in ax.get_lines()}
+    on = lines["on (mean, band ± 1 std)"]
+    np.testing.assert_array_equal(on.get_xdata(), [0.0, 0.25, 0.5])  # sorted by K
+    np.testing.assert_array_equal(on.get_ydata(), [1.0, 1.25, 1.5])
+    assert lines["periodic MPC"].get_linestyle() == "--"
+    np.testing.assert_array_equal(lines["periodic MPC"].get_ydata(), [0.9, 0.9, 0.9])
     band = ax.collections[0].get_paths()[0].vertices
     assert np.isclose(band[:, 1].max(), 1.6) and np.isclose(band[:, 1].min(), 0.9)
+    (off,) = ax.containers
+    assert off.get_label() == "off (mean, bars ± 1 std)"
+    data_line, _, (bars,) = off.lines
+    np.testing.assert_array_equal(data_line.get_ydata(), [1.0, 1.5])
+    np.testing.assert_allclose([seg[:, 1] for seg in bars.get_segments()],
+                               [[0.9, 1.1], [1.4, 1.6]])
     fig.savefig(tmp_path / "cost.png")
     assert (tmp_path / "cost.png").read_bytes()[:8] == PNG_MAGIC
 

@@ -172,7 +172,8 @@ class SweepOutcome:
     ``records``: one per finished run of the sweep, sorted by key (resumed ones included);
     ``runs``: full run dictionaries by key when asked for (``keep_runs=True``);
     ``computed`` / ``resumed``: how many runs were simulated now / found in the results file;
-    ``failures``: runs that raised; ``wall_time`` (s) of the whole call.
+    ``failures``: runs that raised; ``wall_time`` (s) of the whole call; ``cpu_time`` (s)
+    the CPU time the simulated runs took, summed over the workers (wherever they ran).
     """
 
     records: list[RunRecord]
@@ -181,6 +182,7 @@ class SweepOutcome:
     resumed: int = 0
     failures: list[RunFailure] = field(default_factory=list)
     wall_time: float = 0.0
+    cpu_time: float = 0.0
 
 
 def record_of(scenario_name: str, chash: str, cell: Cell, run: Any) -> RunRecord:
@@ -233,8 +235,16 @@ def _controller_for(job: _Job):
     return controller
 
 
-def _run_job(job: _Job) -> list[tuple[RunRecord, dict] | RunFailure]:
-    """Simulate the seeds of one job (in a worker process); never raises for a failed run."""
+def _run_job(job: _Job) -> tuple[list[tuple[RunRecord, dict] | RunFailure], float]:
+    """Simulate the seeds of one job (in a worker process); never raises for a failed run.
+
+    Returns the results and the CPU time (s) the job took in its process."""
+    start = time.process_time()
+    items = _run_seeds(job)
+    return items, time.process_time() - start
+
+
+def _run_seeds(job: _Job) -> list[tuple[RunRecord, dict] | RunFailure]:
     from stmpc.control.closed_loop import RunOptions
 
     out: list[tuple[RunRecord, dict] | RunFailure] = []
@@ -321,7 +331,9 @@ def run_sweep(scenario: Scenario, sweep: Sweep, *, results: str | Path | None = 
                 store.open()
             futures = [executor.submit(_run_job, job) for job in jobs]
             for future in as_completed(futures):
-                for item in future.result():
+                items, cpu = future.result()
+                outcome.cpu_time += cpu
+                for item in items:
                     if isinstance(item, RunFailure):
                         outcome.failures.append(item)
                         continue
@@ -333,7 +345,7 @@ def run_sweep(scenario: Scenario, sweep: Sweep, *, results: str | Path | None = 
                         runs[record.key] = run
                     outcome.computed += 1
                 if bar is not None:
-                    bar.update(len(future.result()))
+                    bar.update(len(items))
         except BaseException:
             for future in futures:
                 future.cancel()
@@ -351,7 +363,8 @@ def run_sweep(scenario: Scenario, sweep: Sweep, *, results: str | Path | None = 
     outcome.wall_time = time.perf_counter() - start
     if progress or (progress is None and n_pending and sys.stderr.isatty()):
         print(f"sweep: {outcome.computed} runs simulated, {outcome.resumed} resumed, "
-              f"{len(outcome.failures)} failed, in {outcome.wall_time:.2f} s", file=sys.stderr)
+              f"{len(outcome.failures)} failed, in {outcome.wall_time:.2f} s "
+              f"({outcome.cpu_time:.2f} s CPU in the workers)", file=sys.stderr)
     return outcome
 
 
@@ -370,7 +383,8 @@ CELL_COLUMNS = ("mode", "robust_first_step", "disturbance", "K", "T_max")
 
 
 def summarize_cells(records: Iterable[RunRecord]) -> list[dict[str, Any]]:
-    """Per cell (the :data:`CELL_COLUMNS` of the records), over its runs sorted by seed:
+    """Per cell (the :data:`CELL_COLUMNS` of the records), over its runs sorted by seed
+    (cells ordered by mode, robust first step on before off, disturbance, T_max, K):
 
     ``runs``; ``mean_interval`` τ̄ — the mean over runs of each run's mean trigger interval
     (DESIGN.md §4, Table I); ``samples`` mean observations per run; ``mean_cost`` and
@@ -380,8 +394,13 @@ def summarize_cells(records: Iterable[RunRecord]) -> list[dict[str, Any]]:
     groups: dict[tuple, list[RunRecord]] = {}
     for record in sort_records(records):
         groups.setdefault(tuple(getattr(record, c) for c in CELL_COLUMNS), []).append(record)
+    def order(item: tuple[tuple, list[RunRecord]]) -> tuple:
+        mode, robust, disturbance, K, T_max = item[0]
+        rank = MODES.index(mode) if mode in MODES else len(MODES)
+        return (rank, mode, not robust, disturbance, T_max, K)
+
     out = []
-    for cell, group in sorted(groups.items()):
+    for cell, group in sorted(groups.items(), key=order):
         events = [kind for r in group for kind, n in r.event_counts.items() for _ in range(n)]
         costs = np.array([r.cost for r in group])
         out.append({
@@ -520,11 +539,13 @@ def sweep_main(argv: Sequence[str] | None = None, *,
     if args.json:
         print(json.dumps({"summary": summary, "computed": outcome.computed,
                           "resumed": outcome.resumed, "failed": len(outcome.failures),
-                          "wall_time": outcome.wall_time}, indent=2))
+                          "wall_time": outcome.wall_time, "cpu_time": outcome.cpu_time},
+                         indent=2))
     else:
         print(format_summary_table(summary))
         print(f"\n{outcome.computed} runs simulated, {outcome.resumed} resumed, "
-              f"{len(outcome.failures)} failed, wall time {outcome.wall_time:.2f} s")
+              f"{len(outcome.failures)} failed, wall time {outcome.wall_time:.2f} s, "
+              f"{outcome.cpu_time:.2f} s CPU in the workers")
     for failure in outcome.failures:
         print(f"run {failure.key} failed:\n{failure.error}", file=sys.stderr)
     return 1 if outcome.failures else 0

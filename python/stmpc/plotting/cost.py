@@ -1,8 +1,9 @@
 """Fig.-2-style plot: average closed-loop cost against the threshold ``K``.
 
 The points are per-cell summaries (:func:`stmpc.experiments.sweep.summarize_cells` rows:
-``K``, ``mean_cost``, ``std_cost``, ``runs``); each series is drawn as its mean with a band of
-± one standard deviation across runs. An optional reference (periodic MPC) is drawn dashed: a
+``K``, ``mean_cost``, ``std_cost``, ``runs``); each series is drawn as its mean with the spread
+across runs, ± one standard deviation: a band for the first series, error bars for the others
+(so that coinciding series stay readable). An optional reference (periodic MPC) is drawn dashed: a
 curve when given per ``K``, a horizontal line when given as one number.
 """
 
@@ -33,7 +34,7 @@ def plot_cost_vs_threshold(series: Points | Mapping[str, Points], *,
                            reference_label: str = "periodic MPC",
                            xlabel: str = "threshold K", ylabel: str = "average cost J",
                            title: str | None = None, ax=None):
-    """Mean cost against ``K`` with a ±1 std band per series, ``reference`` dashed.
+    """Mean cost against ``K`` with its ±1 std spread per series, ``reference`` dashed.
 
     ``series``: one list of points, or ``{label: points}`` for several. Returns the figure.
     """
@@ -46,8 +47,13 @@ def plot_cost_vs_threshold(series: Points | Mapping[str, Points], *,
     for k, (label, points) in enumerate(series.items()):
         colour = _COLOURS[k % len(_COLOURS)]
         K, mean, std = cost_series(points)
-        ax.fill_between(K, mean - std, mean + std, color=colour, alpha=0.18, lw=0)
-        ax.plot(K, mean, "o-", color=colour, ms=4, lw=1.5, label=f"{label} (mean ± 1 std)")
+        if k == 0:
+            ax.fill_between(K, mean - std, mean + std, color=colour, alpha=0.18, lw=0)
+            ax.plot(K, mean, "o-", color=colour, ms=4, lw=1.5,
+                    label=f"{label} (mean, band ± 1 std)")
+        else:
+            ax.errorbar(K, mean, yerr=std, fmt="s:", color=colour, ms=3.5, lw=1.3,
+                        capsize=3, elinewidth=0.9, label=f"{label} (mean, bars ± 1 std)")
     if isinstance(reference, (int, float)):
         ax.axhline(float(reference), color="#c44e52", ls="--", lw=1.2, label=reference_label)
     elif reference is not None:
