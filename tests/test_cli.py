@@ -70,7 +70,8 @@ def test_no_command_prints_help_and_fails(capsys):
 
 
 @pytest.mark.parametrize("argv", [["plan", DRONE, "--K", "-1"], ["plan", DRONE, "--K", "nan"],
-                                  ["plan", DRONE, "--t", "x"], ["plan", DRONE, "--solver", "x"],
+                                  ["plan", DRONE, "--K", "abc"], ["plan", DRONE, "--t", "x"],
+                                  ["plan", DRONE, "--t", "-1"], ["plan", DRONE, "--solver", "x"],
                                   ["plan", DRONE, "--time-limit", "0"], ["frobnicate"]])
 def test_usage_errors_exit_2(capsys, argv):
     with pytest.raises(SystemExit) as info:
@@ -110,6 +111,22 @@ def test_check_shows_a_general_polytope(capsys, tmp_path):
     path.write_text(text)
     code, out, _ = run(capsys, "check", str(path))
     assert code == EXIT_OK and "U          polytope with 2 constraints in R^1" in out
+
+
+@pytest.mark.parametrize(
+    ("cost", "line"),
+    [
+        ('{type = "quadratic", R = [[2.0]]}',
+         "cost       quadratic, sum_k u_k' R u_k (R = [[2.0]])"),
+        ('"l1"', "cost       l1, sum_k r . |u_k|"),
+        ('{type = "l1", weights = [0.5]}', "cost       l1, sum_k r . |u_k| (r = [0.5])"),
+    ],
+)
+def test_check_shows_the_cost(capsys, tmp_path, cost, line):
+    path = tmp_path / "cost.toml"
+    path.write_text(Path(DRONE).read_text().replace('cost = "quadratic"', f"cost = {cost}"))
+    code, out, _ = run(capsys, "check", str(path))
+    assert code == EXIT_OK and line in out.splitlines()
 
 
 def test_scenario_error_goes_to_stderr_with_exit_2(capsys, tmp_path):

@@ -198,6 +198,30 @@ def test_toml_syntax_error_names_file_and_line(tmp_path):
     assert str(path) in str(info.value)
 
 
+@pytest.mark.parametrize(
+    ("text", "reason"),
+    [
+        ('name = "drone"\nsystem = ', "TOML syntax error at the end of the file: Invalid value"),
+        ('name = "drone"\nname = "again"\n', "TOML syntax error at line 2, column 15: "
+         "Cannot overwrite a value"),
+    ],
+)
+def test_toml_errors_at_the_end_of_the_file_and_on_duplicate_keys(tmp_path, text, reason):
+    path = tmp_path / "end.toml"
+    path.write_text(text)
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    assert info.value.key == str(path) and info.value.reason == reason
+
+
+def test_toml_dates_are_reported_by_type(tmp_path):
+    path = tmp_path / "date.toml"
+    path.write_text(DRONE_TEXT.replace('name = "drone"', "name = 2024-01-01"))
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    assert info.value.key == "name" and info.value.reason == "expected a string, got date"
+
+
 def test_root_must_be_a_table():
     with pytest.raises(ScenarioError) as info:
         scenario_from_dict([1, 2], source="here.toml")  # type: ignore[arg-type]
@@ -242,6 +266,7 @@ def test_missing_and_unknown_keys(changes, key, message):
         ({"sets.X.upper": [-math.inf, 5.0]}, "sets.X.upper[0]", "got -inf"),
         ({"name": 3}, "name", "expected a string, got an integer (3)"),
         ({"name": "  "}, "name", "must not be empty"),
+        ({"name": {"first": "drone"}}, "name", "expected a string, got a table"),
         ({"description": ["x"]}, "description", "expected a string, got a list"),
         ({"system": "drone"}, "system", "expected a table, got a string ('drone')"),
         ({"sets": 1}, "sets", "expected a table, got an integer (1)"),

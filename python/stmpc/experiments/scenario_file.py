@@ -493,6 +493,9 @@ def _toml_reason(message: str) -> str:
     if match:
         return (f"TOML syntax error at line {match['line']}, column {match['col']}: "
                 f"{match['msg']}")
+    suffix = " (at end of document)"
+    if message.endswith(suffix):
+        return f"TOML syntax error at the end of the file: {message[: -len(suffix)]}"
     return f"TOML syntax error: {message}"
 
 
