@@ -7,8 +7,14 @@ _matrix(A::AbstractMatrix) = Matrix{Float64}(A)
 
 _vector(b::AbstractVector) = Vector{Float64}(b)
 
-# `{x ∈ ℝⁿ : 0·x ≤ -1}`: how an empty result is written in `n` dimensions.
-_empty_hrep(n::Integer) = (zeros(1, n), [-1.0])
+# How an empty result is written in `n` dimensions: `x₁ ≤ -1` and `-x₁ ≤ -1` (unit rows, no
+# zero row; the Python side's `HPolytope.empty`).
+function _empty_hrep(n::Integer)
+    A = zeros(2, n)
+    A[1, 1] = 1.0
+    A[2, 1] = -1.0
+    return (A, [-1.0, -1.0])
+end
 
 # The simple H-representation `(A, b)` of a polyhedral LazySets set in `n` dimensions.
 # `tosimplehrep(constraints)` returns a 0×0 matrix for an empty list, hence the explicit case.

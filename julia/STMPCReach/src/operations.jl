@@ -4,7 +4,7 @@
 One-step prediction of a piece (paper Def. 3): the H-representation of the exact set
 `A P ⊕ {B u} ⊕ W` for `P = {x : A_P x ≤ b_P}` and `W = {w : A_W w ≤ b_W}` (both bounded),
 `A` of size `(n, n)` and `Bu = B u` of length `n`. An empty `P` maps to the empty set,
-written `0·x ≤ -1`.
+written `x₁ ≤ -1, -x₁ ≤ -1`.
 
 ### Algorithm
 

@@ -192,6 +192,25 @@ def load_julia_module():
     return _module
 
 
+class _JuliaFunctions:
+    """The functions of the loaded module; a Julia exception (``juliacall.JuliaError``) in one
+    of them is re-raised as :class:`~stmpc.errors.SolverError` naming the function."""
+
+    def __init__(self, module):
+        self._module = module
+
+    def __getattr__(self, name: str):
+        function = getattr(self._module, name)
+
+        def call(*args):
+            try:
+                return function(*args)
+            except Exception as exc:  # juliacall.JuliaError; juliacall is not imported here
+                raise SolverError(f"STMPCReach.{name} failed in Julia: {exc}") from exc
+
+        return call
+
+
 # ----------------------------------------------------------------- arrays across the boundary
 def _matrix(A: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(A, dtype=float)
@@ -233,7 +252,7 @@ class JuliaBackend:
         self.B = np.asarray(B, dtype=float)
         self.W = W
         self.tol = tol
-        self._jl = load_julia_module()
+        self._jl = _JuliaFunctions(load_julia_module())
 
     def step(self, piece: HPolytope, u: np.ndarray) -> HPolytope:
         """``A P ⊕ {B u} ⊕ W`` (exact)."""
