@@ -13,6 +13,18 @@ disjunction ``u*`` violates is branched on; every child QP is solved at once (an
 child is dropped), and the children are explored depth first, cheapest bound first. A node
 is pruned when its bound is ``≥ incumbent·(1 − gap)``. The result is the global optimum to
 the QP tolerance (``gap = 0`` up to ``1e-9`` relative by default).
+
+The same search with LP nodes (``max ρ`` over ``(u, ρ)``) gives the largest feasible margin
+exactly (:func:`maximise_margin_bnb`, DESIGN.md §3.3).
+
+Notes: a big-M MIQP handed to DAQP's own binary constraints (sense 16, the binaries'
+Hessian ``ε·I`` offset by ``−ε/2`` so integer points keep their cost) was measured as the
+alternative. On the drone at ``t = 0`` it took 0.20 ms against 0.33 ms here when its
+matrices are cached per tree, 0.31 ms when built per call; along disturbed closed-loop runs
+(95 solves, matrices built per call, since first-input choices change at every call) 0.21 ms
+against 0.20 ms without first-input choices and 0.58 ms against 0.55 ms with six. Equal
+speed where it matters, so this search is kept: it needs no big-M constants, returns its
+incumbent at a time limit and shares its code with the exact max-margin search.
 """
 
 from __future__ import annotations

@@ -1,0 +1,37 @@
+"""The planner section of ``scripts/bench.py``: a tiny run prints the table it promises."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def load_bench():
+    spec = importlib.util.spec_from_file_location("script_bench", ROOT / "scripts" / "bench.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_planner_section_prints_medians_costs_and_ratio(capsys):
+    bench = load_bench()
+    code = bench.main(["--section", "planner", "--K", "0.15", "--repeats", "3",
+                       "--scip-repeats", "1"])
+    out = capsys.readouterr().out
+    assert code == 0
+    assert "cores" in out and "median" in out and "IQR" in out
+    lines = [line.split() for line in out.splitlines()]
+    bnb = [row for row in lines if row[:2] == ["0.15", "bnb"]]
+    scip = [row for row in lines if row[:2] == ["0.15", "scip"]]
+    assert bnb and scip
+    assert abs(float(bnb[0][-1]) - 0.932803) < 1e-6
+    assert abs(float(scip[0][-1]) - 0.932803) < 1e-6
+    assert any(row[:2] == ["0.15", "ratio"] for row in lines)
+
+
+def test_sections_are_a_registry():
+    bench = load_bench()
+    assert "planner" in bench.SECTIONS
+    assert bench.build_parser().parse_args(["--section", "planner"]).section == ["planner"]
