@@ -3,8 +3,10 @@
 pycddlib-standalone 3.0 runs the double description method in floating point. It is exact up
 to rounding, but can stop with "numerical inconsistency" on a few inputs (about 1% of random
 3-D/4-D hulls in our tests); every conversion is therefore retried with other row orders
-before it gives up with :class:`~stmpc.errors.SolverError`. Nothing here is approximate: a
-result is either the exact conversion (to rounding) or an error.
+before it gives up with :class:`~stmpc.errors.SolverError`, and vertices that violate the
+inequalities are treated as such a failure. Its V → H conversion silently loses facets on
+large point sets, so hulls of points go through :mod:`stmpc.geometry.qhull_adapter`;
+:func:`v_to_h` is kept for small inputs and cross-checks.
 
 cdd's H-format is the array ``[b  −A]`` meaning ``b − A x ≥ 0`` (rows in ``lin_set`` are
 equalities); its V-format is ``[t  v]`` with ``t = 1`` for a point and ``t = 0`` for a ray
@@ -26,18 +28,25 @@ def _cdd():
     return cdd
 
 
-def _polyhedron(array: list, generator: bool):
-    """Run double description on ``array``, retrying other row orders on numerical failure."""
+def _polyhedron(array: list, generator: bool, valid=None):
+    """Run double description on ``array``, retrying other row orders on numerical failure.
+
+    ``valid(poly)`` (optional) rejects a result that came back inconsistent.
+    """
     cdd = _cdd()
     rep = cdd.RepType.GENERATOR if generator else cdd.RepType.INEQUALITY
-    last: Exception | None = None
+    last: object = None
     for order in _ORDERS:
         try:
             mat = cdd.matrix_from_array(array, rep_type=rep)
             row_order = None if order is None else getattr(cdd.RowOrderType, order)
-            return cdd.polyhedron_from_matrix(mat, row_order=row_order)
+            poly = cdd.polyhedron_from_matrix(mat, row_order=row_order)
         except RuntimeError as err:  # "Numerical inconsistency is found"
             last = err
+            continue
+        if valid is None or valid(poly):
+            return poly
+        last = "a generator violates the inequalities"
     raise SolverError(f"cdd double description failed for every row order: {last}")
 
 
@@ -76,7 +85,14 @@ def h_to_v(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.nda
     if A.shape[0] == 0:
         eye = np.eye(n)
         return np.zeros((1, n)), np.zeros((0, n)), eye
-    poly = _polyhedron(_h_array(A, b), generator=False)
+    scale = 1e-7 * max(1.0, float(np.abs(b).max(initial=0.0)))
+
+    def points_inside(poly) -> bool:
+        G = np.array(_cdd().copy_generators(poly).array, dtype=float).reshape(-1, n + 1)
+        pts = G[G[:, 0] > 0.5, 1:]
+        return bool(np.all(pts @ A.T <= b + scale * np.linalg.norm(A, axis=1)))
+
+    poly = _polyhedron(_h_array(A, b), generator=False, valid=points_inside)
     gen = _cdd().copy_generators(poly)
     if not gen.array:
         return np.zeros((0, n)), np.zeros((0, n)), np.zeros((0, n))

@@ -26,7 +26,7 @@ from __future__ import annotations
 import numpy as np
 
 from stmpc.errors import SolverError
-from stmpc.geometry import cdd_adapter
+from stmpc.geometry import cdd_adapter, qhull_adapter
 from stmpc.geometry.lp import maximize_many, solve_lp
 from stmpc.geometry.polytope import HPolytope
 
@@ -56,9 +56,12 @@ def unit_rows(P: HPolytope, tol: float = TOL) -> tuple[np.ndarray, np.ndarray, b
 
 
 def _dedupe_points(V: np.ndarray, tol: float) -> np.ndarray:
-    """``V`` without points closer than ``tol`` (∞-norm) to an earlier one."""
+    """``V`` without repeated points (within ``tol``, ∞-norm; large sets by rounding)."""
     if len(V) <= 1:
         return V
+    if len(V) > 64:  # grid rounding: near-equal points may survive, which is harmless
+        _, first = np.unique(np.round(V / max(tol, 1e-12)), axis=0, return_index=True)
+        return V[np.sort(first)]
     close = np.abs(V[:, None, :] - V[None, :, :]).max(axis=2) <= tol
     first = np.argmax(close, axis=1)  # index of the first point each one coincides with
     return V[first == np.arange(len(V))]
@@ -300,41 +303,47 @@ def with_vertices(P: HPolytope, tol: float = TOL) -> HPolytope:
     return HPolytope(P.A, P.b, vertices=vertices(P, tol))
 
 
-def _is_vertex(V: np.ndarray, A: np.ndarray, b: np.ndarray, full_dim: bool, tol: float
-               ) -> np.ndarray:
-    """Which points of ``V`` (all in ``{A x ≤ b}``, unit rows) are vertices of it.
-
-    A point is a vertex iff its active rows have rank ``n``. For full-dimensional polytopes in
-    ``n ≤ 3`` this is the same as having ``n`` or more active facets.
-    """
-    n = V.shape[1]
-    active = np.abs(V @ A.T - b) <= max(tol, 1e-9)
-    if full_dim and n <= 3:
-        return active.sum(axis=1) >= n
-    return np.array([np.linalg.matrix_rank(A[row], tol=1e-9) == n if row.sum() >= n else False
-                     for row in active], dtype=bool)
+def _complement(N: np.ndarray) -> np.ndarray:
+    """Orthonormal basis ``(n, n − d)`` of the orthogonal complement of ``N``'s columns."""
+    n, d = N.shape
+    if d == 0:
+        return np.eye(n)
+    U, _, _ = np.linalg.svd(N, full_matrices=True)
+    return U[:, d:]
 
 
 def from_vertices(V: np.ndarray, tol: float = TOL) -> HPolytope:
     """The convex hull of the points ``V`` ``(k, n)`` as an H-polytope with its vertices cached.
 
-    Exact (cdd). A lower-dimensional hull keeps its affine hull as pairs of opposite
-    inequalities (a point ``p`` gives ``x ≤ p``, ``−x ≤ −p``). ``k = 0`` gives the empty set.
-    Points of ``V`` that are not extreme are dropped from the cache.
+    Exact: the points are expressed in their affine hull ``x0 + N z`` (``d`` dimensions), the
+    hull is taken there (an interval for ``d = 1``, Qhull for ``d ≥ 2``) and lifted back; a
+    lower-dimensional hull keeps its affine hull as pairs of opposite inequalities (a point
+    ``p`` gives ``x ≤ p``, ``−x ≤ −p``). ``k = 0`` gives the empty set. Points of ``V`` that are
+    not extreme are dropped from the cache.
     """
     V = np.atleast_2d(np.asarray(V, dtype=float))
     n = V.shape[1]
     if V.shape[0] == 0:
         return HPolytope.empty(n)
     V = _dedupe_points(V, tol)
-    if len(V) == 1:
+    x0, N = affine_frame(V, tol)
+    d = N.shape[1]
+    if d == 0:
         eye = np.eye(n)
-        return HPolytope(np.vstack([eye, -eye]), np.concatenate([V[0], -V[0]]), vertices=V)
-    A, b = cdd_adapter.v_to_h(V)
-    A, b, _ = unit_rows(HPolytope(A, b), tol)
-    full_dim = affine_frame(V, tol)[1].shape[1] == n
-    keep = _is_vertex(V, A, b, full_dim, tol)
-    return HPolytope(A, b, vertices=V[keep])
+        return HPolytope(np.vstack([eye, -eye]), np.concatenate([x0, -x0]), vertices=x0[None])
+    Z = (V - x0) @ N
+    if d == 1:
+        Az, bz = np.array([[1.0], [-1.0]]), np.array([Z.max(), -Z.min()])
+        extreme = np.array([int(np.argmax(Z)), int(np.argmin(Z))])
+    else:
+        Az, bz, extreme = qhull_adapter.hull(Z)
+    A = Az @ N.T
+    b = bz + A @ x0
+    if d < n:
+        C = _complement(N).T
+        A = np.vstack([A, C, -C])
+        b = np.concatenate([b, C @ x0, -(C @ x0)])
+    return HPolytope(A, b, vertices=V[extreme])
 
 
 def remove_redundancy(P: HPolytope, tol: float = TOL) -> HPolytope:
@@ -367,7 +376,7 @@ def remove_redundancy(P: HPolytope, tol: float = TOL) -> HPolytope:
         return from_vertices(V, tol)
     active = np.abs(V @ A.T - b) <= max(tol, 1e-9)
     facet = active.sum(axis=0) >= n
-    if n >= 4:
+    if n >= 3:  # n active points must also span the hyperplane (n = 2: distinct points do)
         for i in np.flatnonzero(facet):
             pts = V[active[:, i]]
             facet[i] = np.linalg.matrix_rank(pts[1:] - pts[0], tol=tol) == n - 1

@@ -17,11 +17,12 @@ class HPolytope:
 
     Compact in every use the project makes of it (X, U, W, beliefs, feasible sets are bounded).
 
-    ``vertices`` is an optional companion V-representation, shape ``(k, n)``: when given it must
-    be exactly the vertex set of the (bounded) polytope, without duplicates (``k = 0`` means
-    empty), in no particular order. Operations in :mod:`stmpc.geometry.ops` use it instead of
-    LPs or a vertex enumeration and attach it to their results when they get it for free; it
-    is read-only and never computed implicitly (``ops.with_vertices`` computes it on demand).
+    ``vertices`` is an optional companion V-representation, shape ``(k, n)``: when given, the
+    polytope must be bounded and equal to the convex hull of these points, every one of which
+    lies in it (all vertices are included; a few non-extreme boundary points are tolerated;
+    ``k = 0`` means empty). Operations in :mod:`stmpc.geometry.ops` use it instead of LPs or a
+    vertex enumeration and attach it to their results when they get it for free; it is
+    read-only and never computed implicitly (``ops.with_vertices`` computes it on demand).
     """
 
     A: np.ndarray

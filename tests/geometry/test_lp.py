@@ -1,0 +1,120 @@
+"""The HiGHS adapter: hand-worked LPs, every status, bound forms, and SciPy's linprog as oracle."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.optimize import linprog
+
+from stmpc.geometry.lp import maximize_many, solve_lp
+
+
+def test_box_minimum_is_the_lower_corner():
+    res = solve_lp([1.0, 2.0], [[1, 0], [0, 1], [-1, 0], [0, -1]], [1, 1, 0, 0])
+    assert res.status == "optimal"
+    np.testing.assert_allclose(res.x, [0.0, 0.0], atol=1e-12)
+    assert res.value == pytest.approx(0.0, abs=1e-12)
+
+
+def test_triangle_maximum_of_x_plus_y():
+    # x, y ≥ 0, x + 2y ≤ 4, 3x + y ≤ 6: max x + y at (8/5, 6/5), value 14/5
+    res = solve_lp([-1.0, -1.0], [[1, 2], [3, 1], [-1, 0], [0, -1]], [4, 6, 0, 0])
+    assert res.ok
+    np.testing.assert_allclose(res.x, [1.6, 1.2], atol=1e-9)
+    assert res.value == pytest.approx(-2.8, abs=1e-9)
+
+
+def test_equality_constraint_and_per_variable_bounds():
+    # min x + y with x + y = 3, 0 ≤ x ≤ 2, y free: any split, value 3
+    res = solve_lp([1.0, 1.0], None, None, A_eq=[[1, 1]], b_eq=[3], bounds=[(0, 2), (None, None)])
+    assert res.ok and res.value == pytest.approx(3.0)
+    assert 0 <= res.x[0] <= 2 and res.x.sum() == pytest.approx(3.0)
+
+
+def test_one_bound_pair_applies_to_every_variable():
+    res = solve_lp([-1.0, -1.0, -1.0], None, None, bounds=(0, 1))
+    assert res.ok and res.value == pytest.approx(-3.0)
+
+
+def test_default_bounds_are_free_not_nonnegative():
+    res = solve_lp([1.0], [[-1.0]], [5.0])  # x ≥ −5
+    assert res.ok and res.x[0] == pytest.approx(-5.0)
+
+
+def test_infeasible_is_reported_with_infinite_value():
+    res = solve_lp([0.0, 0.0], [[1, 0], [-1, 0]], [-1, -1])  # x ≤ −1 and x ≥ 1
+    assert res.status == "infeasible" and res.value == np.inf
+    assert np.all(np.isnan(res.x))
+
+
+def test_unbounded_is_reported_with_minus_infinity():
+    res = solve_lp([-1.0, 0.0], [[0, 1]], [1])
+    assert res.status == "unbounded" and res.value == -np.inf
+
+
+def test_infeasible_and_unbounded_direction_reads_infeasible():
+    # the objective is unbounded on the empty set's "directions": infeasibility must win
+    res = solve_lp([-1.0, 0.0], [[0, 1], [0, -1]], [-1, -1])
+    assert res.status == "infeasible"
+
+
+def test_rows_with_infinite_right_hand_side():
+    assert solve_lp([1.0], [[1.0], [-1.0]], [np.inf, 2.0]).value == pytest.approx(-2.0)
+    assert solve_lp([1.0], [[1.0]], [-np.inf]).status == "infeasible"
+
+
+def test_bad_data_is_an_error_not_an_answer():
+    assert solve_lp([1.0, np.nan], [[1, 0]], [1]).status == "error"
+    assert solve_lp([1.0, 1.0], [[1, np.inf]], [1]).status == "error"
+    assert solve_lp([1.0, 1.0], [[1, 1e300]], [1e-300]).status == "error"
+    assert np.isnan(solve_lp([1.0, np.nan], [[1, 0]], [1]).value)
+
+
+def test_zero_variables():
+    assert solve_lp(np.zeros(0), np.zeros((1, 0)), [1.0]).status == "optimal"
+    assert solve_lp(np.zeros(0), np.zeros((1, 0)), [-1.0]).status == "infeasible"
+
+
+@pytest.mark.parametrize("n", [2, 3, 6])
+def test_random_lps_agree_with_scipy(n):
+    rng = np.random.default_rng(100 + n)
+    for _ in range(30):
+        m = 3 * n
+        A = rng.normal(size=(m, n))
+        b = rng.uniform(0.5, 2.0, size=m)  # the origin is feasible
+        c = rng.normal(size=n)
+        ours = solve_lp(c, A, b, bounds=(-10, 10))
+        ref = linprog(c, A_ub=A, b_ub=b, bounds=(-10, 10), method="highs")
+        assert ours.ok and ref.status == 0
+        assert ours.value == pytest.approx(ref.fun, abs=1e-8)
+        assert np.all(A @ ours.x <= b + 1e-8)
+
+
+def test_maximize_many_equals_separate_solves():
+    rng = np.random.default_rng(7)
+    A = rng.normal(size=(12, 3))
+    b = rng.uniform(0.5, 2.0, size=12)
+    A = np.vstack([A, np.eye(3), -np.eye(3)])
+    b = np.concatenate([b, np.full(6, 5.0)])
+    D = rng.normal(size=(10, 3))
+    values, statuses = maximize_many(A, b, D)
+    assert statuses == ("optimal",) * 10
+    for d, v in zip(D, values, strict=True):
+        assert v == pytest.approx(-solve_lp(-d, A, b).value, abs=1e-9)
+
+
+def test_maximize_many_statuses_per_direction():
+    A = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0]])  # |x| ≤ 1, y ≤ 1, y unbounded below
+    values, statuses = maximize_many(A, np.ones(3), np.array([[1.0, 0.0], [0.0, -1.0], [0, 1.0]]))
+    assert statuses == ("optimal", "unbounded", "optimal")
+    np.testing.assert_allclose(values, [1.0, np.inf, 1.0])
+    values, statuses = maximize_many(np.array([[1.0], [-1.0]]), np.array([-1.0, -1.0]),
+                                     np.array([[1.0], [-1.0]]))
+    assert statuses == ("infeasible", "infeasible") and np.all(values == -np.inf)
+
+
+def test_solver_object_keeps_nothing_between_calls():
+    first = solve_lp([1.0], [[-1.0]], [1.0])
+    solve_lp([-1.0, -1.0], [[1, 1]], [4.0])
+    again = solve_lp([1.0], [[-1.0]], [1.0])
+    assert first.value == again.value == pytest.approx(-1.0)
