@@ -61,7 +61,19 @@ def test_drone_beliefs_split_on_the_witness_region(drone):
 @pytest.mark.parametrize("model", ["uniform", "vertex"])
 def test_planar_beliefs_contain_every_realised_state(planar, model):
     rng = np.random.default_rng(3)
-    inputs = rng.uniform(-1.0, 1.0, size=(6, 2)) + np.array([1.5, 1.5])
-    inputs = np.clip(inputs, -2.0, 2.0)
+    inputs = np.clip(rng.uniform(-1.0, 1.0, size=(6, 2)) + 1.0, -1.5, 1.5)
     _check_outer(planar, 0, planar.x0, planar.normal_form.all_indices, inputs, 10_000, model,
                  seed=4)
+
+
+def test_planar_beliefs_split_at_the_waypoint_edge(planar):
+    # From p = (3, 3), v = (1, 1) at t = 1 with u = 0: p is (4, 4) ± 0.05 at t = 3, straddling
+    # the corner of the waypoint box [4, 6]²; its complement is split into disjoint parts.
+    x = np.array([3.0, 3.0, 1.0, 1.0])
+    belief = _check_outer(planar, 1, x, planar.normal_form.all_indices, np.zeros((3, 2)),
+                          10_000, "uniform", seed=5)
+    indices = [p.indices for p in belief]
+    assert len(set(indices)) == 2
+    # The complement of the box is split into parts with disjoint interiors, so a piece is
+    # never predicted twice: at most 3 parts (x < 4; x ≥ 4, y < 4; ...) straddle a corner.
+    assert len(indices) <= 4

@@ -19,9 +19,8 @@ from itertools import product
 import numpy as np
 
 from stmpc.geometry.polytope import HPolytope
-from stmpc.spec.ast import Not
 from stmpc.spec.normal_form import NormalForm
-from stmpc.spec.regions import Region, region_of
+from stmpc.spec.regions import Region
 
 
 @dataclass(frozen=True, eq=False)
@@ -35,6 +34,29 @@ class UpdateCell:
 def region_polytopes(region: Region) -> list[HPolytope]:
     """The members ``{x : M_j x ≥ c_j}`` of a DNF region as H-polytopes (``[]`` for false)."""
     return [HPolytope(-d.coeffs, -d.bounds) for d in region.disjuncts]
+
+
+def disjoint_complement(region: Region) -> list[HPolytope]:
+    """``cl(Rⁿ ∖ H)`` for a DNF region ``H = ∪_j C_j`` as polyhedra with disjoint interiors.
+
+    ``¬C_j`` for ``C_j = ∧_k (g_k ≥ 0)`` is split as ``g_1 ≤ 0``, ``g_1 ≥ 0 ∧ g_2 ≤ 0``, …
+    (closed, DESIGN.md §3.2), and the complements of the members are intersected. Unlike the
+    DNF of ``¬φ``, whose disjuncts overlap, a belief piece is then split into parts that do not
+    overlap, so no part is predicted twice.
+    """
+    dim = region.dim
+    pieces = [HPolytope.whole_space(dim)]
+    for conj in region.disjuncts:
+        if conj.n_rows == 0:
+            return []
+        H, h = conj.as_halfspaces()  # member: H x ≤ h
+        parts = []
+        for k in range(conj.n_rows):
+            rows = np.vstack([H[:k], -H[k : k + 1]])
+            rhs = np.concatenate([h[:k], -h[k : k + 1]])
+            parts.append(HPolytope(rows, rhs))
+        pieces = [_intersect_all((p, q), dim) for p in pieces for q in parts]
+    return pieces
 
 
 def _intersect_all(parts: tuple[HPolytope, ...], dim: int) -> HPolytope:
@@ -66,7 +88,7 @@ class TaskGeometry:
         pending = [i for i in form.pending_until(indices, t) if not form.witness_region(i).is_false]
         base = indices - form.expiring(indices, t)
         inside = {i: region_polytopes(form.witness_region(i)) for i in pending}
-        outside = {i: region_polytopes(region_of(Not(form.witness_formula(i)), dim)) for i in pending}
+        outside = {i: disjoint_complement(form.witness_region(i)) for i in pending}
         cells: list[UpdateCell] = []
         for mask in range(1 << len(pending)):
             dropped = frozenset(pending[k] for k in range(len(pending)) if mask >> k & 1)
