@@ -374,8 +374,7 @@ class TestAgainstThePythonBackend:
             u = rng.uniform(-1.0, 1.0, m)
             result = jl.step(P, u)
             assert_exact_step(result, P, A, B @ u, W, rng)
-            if n <= 3:  # the Python backend is exact there too
-                assert_same_set(result, py.step(P, u))
+            assert_same_set(result, py.step(P, u))
 
     def test_step_with_a_singular_map(self):
         rng = np.random.default_rng(7)
