@@ -166,6 +166,28 @@ def test_failed_run_is_reported_not_written_and_retried(drone, cache_dir, tmp_pa
     assert (again.resumed, again.computed, again.failures) == (2, 1, [])
 
 
+def test_interrupted_sweep_keeps_the_runs_finished_before(drone, cache_dir, reference, tmp_path,
+                                                          monkeypatch):
+    original = SelfTriggeredController.run
+
+    def interrupted(self, options=None):
+        if options.seed == 2:
+            raise KeyboardInterrupt
+        return original(self, options)
+
+    monkeypatch.setattr(SelfTriggeredController, "run", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(drone, small_sweep(), results=tmp_path / "runs", workers=1,
+                  cache_dir=cache_dir)
+    kept = ResultsStore(tmp_path / "runs").records()
+    assert sorted(r.seed for r in kept.values()) == [0, 1]  # seeds 0, 1 of the first cell
+    monkeypatch.setattr(SelfTriggeredController, "run", original)
+    done = run_sweep(drone, small_sweep(), results=tmp_path / "runs", workers=1,
+                     cache_dir=cache_dir)
+    assert (done.resumed, done.computed) == (2, 18)
+    assert untimed(done.records) == untimed(reference.records)
+
+
 def test_config_hash_follows_what_runs_depend_on(drone):
     assert config_hash(drone) == config_hash(replace(drone))
     assert config_hash(replace(drone, x0=np.array([7.0, 0.0]))) != config_hash(drone)

@@ -7,7 +7,7 @@ seeds; :func:`run_sweep` simulates every ``(cell, seed)`` with
 
 **Parallelism.** Runs go to a :class:`concurrent.futures.Executor` passed in (default a
 ``ProcessPoolExecutor`` with ``os.cpu_count()`` workers; ``workers=1`` runs in this process).
-Work is shipped in chunks of seeds of one cell, together with the scenario and the robust
+Work is shipped in chunks of a few seeds of one cell, together with the scenario and the robust
 feasible sets (computed or loaded from the disk cache once, here); each worker process builds
 one controller per cell and reuses it for every seed of the cell it receives, so no worker
 recomputes the sets. Any executor whose ``submit`` returns :class:`concurrent.futures.Future`
@@ -17,9 +17,14 @@ objects can be plugged in without code changes, e.g. a Dask cluster::
     client = Client("tcp://scheduler:8786")          # or Client(LocalCluster(...))
     run_sweep(scenario, sweep, results="results/big", executor=client.get_executor())
 
-(Ray: ``ray.util.multiprocessing.Pool`` is not an executor, but any ``Executor`` adapter over
-Ray tasks works the same way.) The workers need ``stmpc`` importable; the executor passed in
-is not shut down.
+Ray works through a three-line adapter (``ObjectRef.future()`` is a
+``concurrent.futures.Future``)::
+
+    class RayExecutor(concurrent.futures.Executor):
+        def submit(self, fn, /, *args, **kwargs):
+            return ray.remote(fn).remote(*args, **kwargs).future()
+
+The workers need ``stmpc`` importable; the executor passed in is not shut down.
 
 **Resuming.** With ``results=<prefix>`` every finished run is appended to ``<prefix>.csv`` and
 ``<prefix>.jsonl`` (:class:`~stmpc.experiments.results_io.ResultsStore`: whole lines, flushed
@@ -265,16 +270,20 @@ def _run_seeds(job: _Job) -> list[tuple[RunRecord, dict] | RunFailure]:
     return out
 
 
-class _InlineExecutor(Executor):
-    """Runs each submitted call at once in this process (``workers=1``)."""
+#: Most seeds in one job: at most this many runs per worker are lost when a sweep is killed.
+MAX_CHUNK = 10
 
-    def submit(self, fn, /, *args, **kwargs):  # type: ignore[override]
-        future: Future = Future()
-        try:
-            future.set_result(fn(*args, **kwargs))
-        except BaseException as exc:  # noqa: BLE001
-            future.set_exception(exc)
-        return future
+
+def _completed(executor: Executor | None, jobs: list[_Job], futures: list[Future]):
+    """``(items, cpu)`` of each job as it completes: in this process, one job after the other,
+    when ``executor`` is ``None``; else all submitted at once (``futures`` is filled)."""
+    if executor is None:
+        for job in jobs:
+            yield _run_job(job)
+        return
+    futures.extend(executor.submit(_run_job, job) for job in jobs)
+    for future in as_completed(futures):
+        yield future.result()
 
 
 # --------------------------------------------------------------------------- the sweep
@@ -290,7 +299,9 @@ def run_sweep(scenario: Scenario, sweep: Sweep, *, results: str | Path | None = 
     ``workers`` (default ``os.cpu_count()``) processes, or this process when ``workers == 1``.
     ``progress``: a tqdm bar with ETA on stderr (default: only when stderr is a terminal).
     ``keep_runs``: also return the full run dictionaries (resumed ones read from the JSONL).
-    ``chunk_size``: seeds per job (default: about eight jobs per worker).
+    ``chunk_size``: seeds per job (default: about eight jobs per worker, at most
+    :data:`MAX_CHUNK`; one when running in this process). Results are written as each job
+    completes.
     """
     start = time.perf_counter()
     chash = config_hash(scenario)
@@ -316,9 +327,11 @@ def run_sweep(scenario: Scenario, sweep: Sweep, *, results: str | Path | None = 
             sets = load_or_compute(scenario, cache_dir)
         own_executor = executor is None
         n_workers = max(1, int(workers or os.cpu_count() or 1))
-        if executor is None:
-            executor = _InlineExecutor() if n_workers == 1 else ProcessPoolExecutor(n_workers)
-        size = chunk_size or max(1, math.ceil(n_pending / (8 * n_workers)))
+        inline = executor is None and n_workers == 1
+        if executor is None and not inline:
+            executor = ProcessPoolExecutor(n_workers)
+        size = chunk_size or (1 if inline else
+                              min(MAX_CHUNK, max(1, math.ceil(n_pending / (8 * n_workers)))))
         jobs = [
             _Job(scenario, chash, sets, cell, tuple(seeds[i:i + size]), backend,
                  None if cache_dir is None else str(cache_dir))
@@ -329,9 +342,7 @@ def run_sweep(scenario: Scenario, sweep: Sweep, *, results: str | Path | None = 
         try:
             if store is not None:
                 store.open()
-            futures = [executor.submit(_run_job, job) for job in jobs]
-            for future in as_completed(futures):
-                items, cpu = future.result()
+            for items, cpu in _completed(executor, jobs, futures):
                 outcome.cpu_time += cpu
                 for item in items:
                     if isinstance(item, RunFailure):
@@ -353,7 +364,7 @@ def run_sweep(scenario: Scenario, sweep: Sweep, *, results: str | Path | None = 
         finally:
             if store is not None:
                 store.close()
-            if own_executor:
+            if own_executor and executor is not None:
                 executor.shutdown(wait=True, cancel_futures=True)
             if bar is not None:
                 bar.close()
