@@ -246,3 +246,18 @@ def test_planner_is_cached_per_scenario_and_repeatable(drone_scenario):
     again = Planner(sc).plan(0, sc.x0, all_of(sc), 0.05)
     np.testing.assert_array_equal(first.inputs, again.inputs)
     assert first.nodes == again.nodes
+
+
+def test_failing_max_robustness_solve_keeps_the_infeasible_status(drone_scenario,
+                                                                  monkeypatch):
+    from stmpc.planning import planner as planner_module
+
+    def broken(*args, **kwargs):
+        raise SolverError("DAQP failed on a node QP with exit flag -4")
+
+    monkeypatch.setattr(planner_module, "maximise_margin_bnb", broken)
+    sc = drone_scenario
+    result = plan(sc, 0, sc.x0, all_of(sc), 1.2, settings=BNB)
+    assert result.status == "infeasible" and np.isnan(result.max_robustness)
+    assert "max-robustness solve failed" in result.message
+    assert np.all(np.isnan(result.inputs))

@@ -47,7 +47,7 @@ def test_cache_round_trip_and_corruption(drone, drone_sets, tmp_path):
     second = load_or_compute(drone, tmp_path)
     assert second.from_cache and second.n_polytopes == first.n_polytopes
     for key, members in first.members.items():
-        for p, q in zip(members, second.get(*key)):
+        for p, q in zip(members, second.get(*key), strict=True):
             np.testing.assert_array_equal(p.A, q.A)
             np.testing.assert_array_equal(p.b, q.b)
     path = next(tmp_path.glob("feasible-*.json"))
@@ -79,14 +79,14 @@ def _rollout_check(scenario, sets, t0, indices, starts, model, rng):
     T = form.horizon
     for x in starts:
         states = [x]
-        current, I = x, indices
+        current, remaining = x, indices
         for t in range(t0, T):
-            u = one_step_input(scenario, sets, t, I, current)
-            assert u is not None, f"safe state {current} at t={t}, I={sorted(I)} has no input"
+            u = one_step_input(scenario, sets, t, remaining, current)
+            assert u is not None, f"safe state {current} at t={t}, I={sorted(remaining)} has no input"
             assert scenario.U.contains(u, tol=1e-7)
             w = sample_disturbances(scenario.W, model, 1, rng)[0]
             nxt = system.step(current, u, w)
-            I = form.update(I, current, t)
+            remaining = form.update(remaining, current, t)
             current = nxt
             states.append(current)
         rho = remaining_robustness(form, indices, np.array(states), t0)

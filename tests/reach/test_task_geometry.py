@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from stmpc.reach.task_geometry import TaskGeometry, disjoint_complement
-from stmpc.spec.parser import parse_state_formula, parse_task
 from stmpc.spec.normal_form import normalize
+from stmpc.spec.parser import parse_state_formula, parse_task
 from stmpc.spec.regions import region_of
 
 

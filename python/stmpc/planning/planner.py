@@ -109,8 +109,12 @@ class Planner:
         notes.append(note)
         max_rob = float("nan")
         if status == "infeasible":
-            max_rob, u_max, more_nodes, note = self._max_robustness(
-                compiled, x, first_input_choices, solver, settings, deadline)
+            try:
+                max_rob, u_max, more_nodes, note = self._max_robustness(
+                    compiled, x, first_input_choices, solver, settings, deadline)
+            except SolverError as exc:
+                max_rob, u_max, more_nodes = float("nan"), None, 0
+                note = f"the max-robustness solve failed: {exc}"
             nodes += more_nodes
             notes.append(note)
             u = u_max
@@ -190,6 +194,9 @@ class Planner:
                 res = solve_scip(inst, None, time_limit=remaining, gap=settings.gap,
                                  verbose=settings.verbose)
                 value, u, status, nodes = res.objective, res.u, res.status, nodes + res.nodes
+            if status == "no_solution":
+                return (float("nan"), None, nodes,
+                        "the max-robustness solve hit the time limit without a solution")
             if status not in ("optimal", "time_limit"):
                 continue
             notes = []

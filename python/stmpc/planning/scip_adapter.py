@@ -167,7 +167,7 @@ def _solve(inst: Problem1Instance, cost: Cost | None, time_limit: float, gap: fl
     status = model.getStatus()
     nodes = int(model.getNTotalNodes())
     n_sols = model.getNSols()
-    if status == "infeasible":
+    if status in ("infeasible", "inforunbd"):
         return ScipOutcome("infeasible", np.zeros(d), np.nan, nodes, np.nan)
     if n_sols == 0:
         if status in ("timelimit", "userinterrupt", "nodelimit", "memlimit", "gaplimit"):

@@ -65,7 +65,7 @@ def predict(belief: Sequence[Piece], t: int, u: np.ndarray, backend: SetBackend,
             out.append(Piece(backend.step(piece.polytope, u), cells[0].outcome))
             continue
         parts = backend.split(piece.polytope, [c.polytope for c in cells])
-        for part, cell in zip(parts, cells):
+        for part, cell in zip(parts, cells, strict=True):
             if part is not None:
                 out.append(Piece(backend.step(part, u), cell.outcome))
     return tuple(out)

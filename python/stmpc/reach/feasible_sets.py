@@ -100,7 +100,7 @@ class FeasibleSets:
 
 
 def compute_feasible_sets(scenario, progress: Callable[[int], None] | None = None) -> FeasibleSets:
-    """Run the backward recursion for ``scenario`` (a :class:`~stmpc.experiments.scenario.Scenario`).
+    """The backward recursion for ``scenario`` (:class:`~stmpc.experiments.scenario.Scenario`).
 
     ``progress(t)`` is called after each instant is done (``T`` down to ``0``).
     """

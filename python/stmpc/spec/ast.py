@@ -16,7 +16,6 @@ are known. Integer time bounds, ``0 ≤ a ≤ b``.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Union
 
 import numpy as np
 
@@ -95,7 +94,7 @@ class Or(_Operators):
     children: tuple[StateFormula, ...]
 
 
-StateFormula = Union[Predicate, TrueFormula, Not, And, Or]
+StateFormula = Predicate | TrueFormula | Not | And | Or
 
 TRUE = TrueFormula()
 
@@ -154,7 +153,7 @@ class UntilPrime(_Operators):
     right: StateFormula
 
 
-TemporalFormula = Union[Eventually, Always, Until, UntilPrime]
+TemporalFormula = Eventually | Always | Until | UntilPrime
 
 
 @dataclass(frozen=True)

@@ -52,7 +52,7 @@ class Conjunction:
         return vals.min(axis=-1)
 
     def as_halfspaces(self) -> tuple[np.ndarray, np.ndarray]:
-        """The polyhedron as ``(H, h)`` with ``{x : H x ≤ h}`` (``H = −coeffs``, ``h = −bounds``)."""
+        """The polyhedron as ``(H, h)``, ``{x : H x ≤ h}``, ``H = −coeffs``, ``h = −bounds``."""
         return -self.coeffs, -self.bounds
 
 
