@@ -82,7 +82,7 @@ def _rollout_check(scenario, sets, t0, indices, starts, model, rng):
         current, remaining = x, indices
         for t in range(t0, T):
             u = one_step_input(scenario, sets, t, remaining, current)
-            assert u is not None, f"safe state {current} at t={t}, I={sorted(remaining)} has no input"
+            assert u is not None, f"safe {current} at t={t}, I={sorted(remaining)}: no input"
             assert scenario.U.contains(u, tol=1e-7)
             w = sample_disturbances(scenario.W, model, 1, rng)[0]
             nxt = system.step(current, u, w)
