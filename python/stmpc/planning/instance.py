@@ -179,7 +179,8 @@ def instantiate(compiled: CompiledRows, x: np.ndarray, margin: float | None,
     """Problem 1 at ``x_t = x`` with margin ``K = margin`` (``None``: a variable margin).
 
     ``margin_at_t`` (variable margin only) applies the margin at the observed instant too.
-    ``first_input_choices``: disjunctions ``∨_j (G_j u_t ≤ g_j)`` with ``G_j`` ``(q_j, m)``.
+    ``first_input_choices``: disjunctions ``∨_j (G_j u_t ≤ g_j)`` with ``G_j`` ``(q_j, m)``
+    (ignored at ``t = T``, where there is no input).
     """
     dyn = compiled.dynamics
     x = np.asarray(x, dtype=float).reshape(-1)

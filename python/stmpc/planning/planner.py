@@ -15,6 +15,11 @@ matrices, the ``X``/``U`` rows, the Hessian) or on ``(t, I)`` (the unrolled form
 space, and its simplified trees); :func:`plan` uses one planner per scenario object. When
 Problem 1 is infeasible a second solve maximises the margin (DESIGN.md §3.3); its inputs are
 returned.
+
+Choices made here: a predicate at the observed instant holds when its value is ``≥ −1e-9``
+(:data:`~stmpc.planning.instance.CONSTANT_TOL`); the max-robustness solve uses the engine of
+the main solve (bnb: the exact LP branch and bound; scip: a MILP); ``solve_time`` runs from
+the call to the end of the last solve (the robustness of the answer is evaluated after it).
 """
 
 from __future__ import annotations
