@@ -276,8 +276,178 @@ def _trajectory_table(scenario: Any, result: Any, t: int) -> str:
     return "\n".join(out)
 
 
+# --------------------------------------------------------------------------- run
+def _add_run_parser(subparsers: Any) -> None:
+    parser = _subparser(
+        subparsers, "run", "simulate closed-loop runs of the self-triggered controller",
+        "Simulate N closed-loop runs of Algorithm 1 (self-triggered MPC) on the scenario with\n"
+        "seeded disturbances, print a summary (mean trigger interval, samples per run, mean\n"
+        "cost, satisfaction rate, events) and optionally write every run to a JSON file.\n"
+        "The robust feasible sets are computed once per scenario and cached on disk\n"
+        "($STMPC_CACHE_DIR, default ~/.cache/stmpc).",
+        "examples:\n"
+        "  stmpc run scenarios/drone.toml\n"
+        "  stmpc run scenarios/drone.toml --K 0.05 --tmax 10 --runs 200 --disturbance vertex\n"
+        "  stmpc run scenarios/drone.toml --paper --out results/drone_paper.json\n"
+        "  stmpc run scenarios/drone.toml --periodic --runs 20\n\n"
+        "exit codes: 0 every run satisfied the task, 1 some run did not, 2 usage or scenario\n"
+        "error",
+    )
+    parser.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="scenario file")
+    parser.add_argument("--K", type=_nonnegative, default=None,
+                        help="robustness threshold (default: controller.K of the scenario)")
+    parser.add_argument("--tmax", type=_positive_int, default=None, metavar="T_MAX",
+                        help="largest trigger interval (default: controller.T_max)")
+    parser.add_argument("--runs", type=_positive_int, default=None, metavar="N",
+                        help="number of runs (default: simulation.runs)")
+    parser.add_argument("--seed", type=_nonnegative_int, default=None, metavar="S",
+                        help="seed of the first run; run r uses S + r (default: simulation.seed)")
+    parser.add_argument("--disturbance", choices=("uniform", "vertex", "zero"), default=None,
+                        help="disturbance model (default: simulation.disturbance)")
+    mode = parser.add_mutually_exclusive_group()
+    mode.add_argument("--periodic", action="store_true",
+                      help="baseline: observe and re-solve at every instant")
+    mode.add_argument("--open-loop", action="store_true",
+                      help="baseline: solve once at t = 0 and never observe again")
+    parser.add_argument("--paper", action="store_true",
+                        help="the paper's controller exactly: no robust first step "
+                             "(DESIGN.md §3.7)")
+    parser.add_argument("--solver", choices=("auto", "bnb", "scip"), default=None,
+                        help="Problem 1 solver (default: controller.solver)")
+    parser.add_argument("--backend", choices=("python", "julia"), default="python",
+                        help="set backend for beliefs and checks (default python)")
+    parser.add_argument("--cache-dir", type=Path, default=None, metavar="DIR",
+                        help="feasible-set cache folder (default $STMPC_CACHE_DIR or "
+                             "~/.cache/stmpc)")
+    parser.add_argument("--out", type=Path, default=None, metavar="FILE.json",
+                        help="write the runs and the summary to this JSON file")
+    parser.add_argument("--progress", choices=("auto", "on", "off"), default="auto",
+                        help="progress bar on stderr (auto: only on a terminal)")
+    parser.set_defaults(handler=_cmd_run)
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
+    from stmpc.control.closed_loop import RunOptions, SelfTriggeredController
+    from stmpc.control.results import summarize
+    from stmpc.experiments.scenario_file import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    controller_settings = replace(
+        scenario.controller,
+        K=scenario.controller.K if args.K is None else args.K,
+        T_max=scenario.controller.T_max if args.tmax is None else args.tmax,
+        robust_first_step=scenario.controller.robust_first_step and not args.paper,
+        solver=args.solver or scenario.controller.solver,
+    )
+    runs = scenario.simulation.runs if args.runs is None else args.runs
+    seed = scenario.simulation.seed if args.seed is None else args.seed
+    disturbance = args.disturbance or scenario.simulation.disturbance
+    mode = "periodic" if args.periodic else "open_loop" if args.open_loop else "self_triggered"
+    show = args.progress == "on" or (args.progress == "auto" and sys.stderr.isatty())
+    controller = SelfTriggeredController(scenario, controller_settings, backend=args.backend,
+                                         cache_dir=args.cache_dir, mode=mode)
+    results = []
+    from tqdm import tqdm
+
+    with tqdm(total=runs, desc=f"{scenario.name} {mode}", unit="run", disable=not show,
+              file=sys.stderr) as bar:
+        for r in range(runs):
+            results.append(controller.run(RunOptions(disturbance, seed + r)))
+            bar.update(1)
+    summary = summarize(results)
+    document = {
+        "scenario": {"name": scenario.name, "file": str(args.scenario),
+                     "model_hash": scenario.model_hash(), "source": scenario.source},
+        "controller": {"K": controller_settings.K, "T_max": controller_settings.T_max,
+                       "robust_first_step": controller_settings.robust_first_step,
+                       "mode": mode, "solver": controller_settings.solver,
+                       "backend": args.backend},
+        "simulation": {"disturbance": disturbance, "runs": runs, "seed": seed},
+        "runs": [r.to_dict() for r in results],
+        "summary": summary,
+    }
+    if args.out is not None:
+        from stmpc.reach.feasible_sets import write_atomic
+
+        write_atomic(args.out, json.dumps(_json_value(document), indent=1).encode())
+    print(format_run_summary(scenario, document))
+    if args.out is not None:
+        print(f"wrote       {args.out}")
+    return EXIT_OK if summary["satisfaction_rate"] == 1.0 else EXIT_INFEASIBLE
+
+
+def format_run_summary(scenario: Any, document: dict[str, Any]) -> str:
+    """The human summary of ``stmpc run``."""
+    c, sim, summary = document["controller"], document["simulation"], document["summary"]
+    events = ", ".join(f"{k}: {v}" for k, v in summary["events"].items()) or "none"
+    first_step = "robust first step" if c["robust_first_step"] else "paper (no robust step)"
+    return "\n".join([
+        f"scenario    {scenario.name}: {c['mode']}, {first_step}, K = {c['K']:g}, "
+        f"T_max = {c['T_max']}",
+        f"runs        {sim['runs']} ({sim['disturbance']} disturbances, seeds {sim['seed']}.."
+        f"{sim['seed'] + sim['runs'] - 1})",
+        f"interval    mean trigger interval {summary['mean_trigger_interval']:.3f}",
+        f"samples     {summary['samples_per_run']:.2f} per run (periodic MPC: "
+        f"{scenario.horizon})",
+        f"cost        mean {summary['mean_cost']:.6f} (std {summary['std_cost']:.6f})",
+        f"satisfied   {summary['satisfaction_rate'] * 100:.1f}% (min robustness "
+        f"{summary['min_robustness']:.4f})",
+        f"events      {events}",
+    ])
+
+
+# --------------------------------------------------------------------------- plot
+def _add_plot_parser(subparsers: Any) -> None:
+    parser = _subparser(
+        subparsers, "plot", "draw the runs of a results file (like the paper's Fig. 1)",
+        "Draw the first state of each run against time over the task's named regions\n"
+        "(coloured boxes over their time windows), with the trigger instants as dots.",
+        "examples:\n"
+        "  stmpc run scenarios/drone.toml --runs 2 --out runs.json\n"
+        "  stmpc plot runs.json --out fig.png\n"
+        "  stmpc plot runs.json --out fig.png --runs 0 3 --title 'K = 0.001'",
+    )
+    parser.add_argument("results", type=Path, metavar="FILE.json",
+                        help="results file written by stmpc run --out")
+    parser.add_argument("--out", type=Path, required=True, metavar="FIG.png",
+                        help="figure file to write (format from the extension)")
+    parser.add_argument("--runs", type=_nonnegative_int, nargs="+", default=None, metavar="R",
+                        help="indices of the runs to draw (default: the first 5)")
+    parser.add_argument("--title", default=None, help="figure title")
+    parser.set_defaults(handler=_cmd_plot)
+
+
+def _cmd_plot(args: argparse.Namespace) -> int:
+    from stmpc.experiments.scenario_file import scenario_from_dict
+    from stmpc.plotting import plot_trajectories
+
+    try:
+        document = json.loads(args.results.read_text())
+        source = document["scenario"]["source"]
+        runs = document["runs"]
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise StmpcError(f"{args.results}: not a results file of stmpc run ({exc})") from exc
+    scenario = scenario_from_dict(source, str(args.results))
+    picks = args.runs if args.runs is not None else list(range(min(5, len(runs))))
+    bad = [r for r in picks if r >= len(runs)]
+    if bad:
+        raise StmpcError(f"--runs {bad}: the file holds {len(runs)} runs (0..{len(runs) - 1})")
+    c = document.get("controller", {})
+    title = args.title or (f"{scenario.name}: K = {c.get('K')}, T_max = {c.get('T_max')}"
+                           if c else scenario.name)
+    fig = plot_trajectories(scenario, [runs[r] for r in picks], title=title)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(args.out)
+    print(f"wrote {args.out} ({len(picks)} runs)")
+    return EXIT_OK
+
+
 # --------------------------------------------------------------------------- registry
-_COMMANDS: tuple[Callable[[Any], None], ...] = (_add_check_parser, _add_plan_parser)
+_COMMANDS: tuple[Callable[[Any], None], ...] = (
+    _add_check_parser, _add_plan_parser, _add_run_parser, _add_plot_parser,
+)
 
 
 # --------------------------------------------------------------------------- helpers
@@ -358,4 +528,14 @@ def _nonnegative_int(text: str) -> int:
         raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
     if value < 0:
         raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}")
+    return value
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {value}")
     return value
