@@ -6,8 +6,9 @@ step on, the default, and off, the paper's), with the spread across runs as a ±
 periodic MPC (re-solve at every instant, the scenario's robust-first-step setting) at the same
 K as the dashed reference.
 
-Writes ``<out>/fig2.png`` (6.4 × 4 in, 150 dpi) and ``<out>/fig2.csv`` (the points) and prints
-the wall time. Example::
+Writes ``<out>/fig2.png`` (6.4 × 4 in, 150 dpi), ``<out>/fig2.csv`` (the points) and the
+per-run files ``<out>/fig2_runs.{csv,jsonl}`` (reused with ``--resume``), and prints the wall
+time. Example::
 
     python scripts/run_fig2.py --runs 20
 """
@@ -48,6 +49,8 @@ def parser() -> argparse.ArgumentParser:
                    help="robust first step of the self-triggered curves (default both)")
     p.add_argument("--workers", type=int, default=None)
     p.add_argument("--out", type=Path, default=ROOT / "results", help="output folder")
+    p.add_argument("--resume", action="store_true",
+                   help="keep the runs already in <out>/fig2_runs.* (default: start afresh)")
     p.add_argument("--cache-dir", type=Path, default=None)
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None)
     return p
@@ -72,8 +75,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     periodic_robust = scenario.controller.robust_first_step
     cells += [Cell(K, 1, "periodic", periodic_robust, dist) for K in grid]
     sweep = Sweep(tuple(cells), tuple(range(args.seed, args.seed + args.runs)))
-    outcome = run_sweep(scenario, sweep, workers=args.workers, progress=args.progress,
-                        cache_dir=args.cache_dir)
+    args.out.mkdir(parents=True, exist_ok=True)
+    prefix = args.out / "fig2_runs"
+    if not args.resume:
+        for suffix in (".csv", ".jsonl"):
+            prefix.with_name(prefix.name + suffix).unlink(missing_ok=True)
+    outcome = run_sweep(scenario, sweep, results=prefix, workers=args.workers,
+                        progress=args.progress, cache_dir=args.cache_dir)
     for failure in outcome.failures:
         print(f"run {failure.key} failed:\n{failure.error}", file=sys.stderr)
     summary = summarize_cells(outcome.records)
@@ -88,7 +96,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         reference_label=f"periodic MPC (robust first step {'on' if periodic_robust else 'off'})",
         xlabel="threshold K [m]", ylabel=r"average cost $J = \Sigma_t\, u_t^2$",
         title=f"Average cost vs K, T_max = {args.T_max}, {args.runs} runs a point")
-    args.out.mkdir(parents=True, exist_ok=True)
     fig.savefig(args.out / "fig2.png")
     with open(args.out / "fig2.csv", "w", encoding="utf-8", newline="") as handle:
         writer = csv.writer(handle, lineterminator="\n")
@@ -100,7 +107,9 @@ def main(argv: Sequence[str] | None = None) -> int:
               f"K = {s['K']:<6g} cost {s['mean_cost']:.4f} ± {s['std_cost']:.4f}  "
               f"τ̄ {s['mean_interval']:.2f}  satisfied {100 * s['satisfaction_rate']:.0f}%"
               + (f"  events {s['events']}" if s["events"] else ""))
-    print(f"wrote {args.out / 'fig2.png'} and {args.out / 'fig2.csv'}; {len(sweep)} runs; "
+    print(f"wrote {args.out / 'fig2.png'} and {args.out / 'fig2.csv'}; {len(sweep)} runs "
+          f"({outcome.computed} simulated, {outcome.resumed} resumed); "
+          f"{outcome.cpu_time:.2f} s CPU in the workers; "
           f"wall time {time.perf_counter() - start:.2f} s")
     return 1 if outcome.failures else 0
 

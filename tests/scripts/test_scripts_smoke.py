@@ -127,10 +127,14 @@ def test_fig2_thresholds_are_exact_decimals():
     assert grid == [0.0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5]
 
 
-def test_fig2_script_small_run(tmp_path, cache_dir):
+def test_fig2_script_small_run(tmp_path, cache_dir, capsys):
     fig2 = load_script("run_fig2")
-    assert fig2.main(["--runs", "2", "--points", "3", "--workers", "2", "--out", str(tmp_path),
-                      "--cache-dir", str(cache_dir), "--no-progress"]) == 0
+    argv = ["--runs", "2", "--points", "3", "--workers", "2", "--out", str(tmp_path),
+            "--cache-dir", str(cache_dir), "--no-progress"]
+    assert fig2.main(argv) == 0
+    assert "18 runs (18 simulated, 0 resumed)" in capsys.readouterr().out
+    assert fig2.main([*argv, "--resume"]) == 0
+    assert "18 runs (0 simulated, 18 resumed)" in capsys.readouterr().out
     assert (tmp_path / "fig2.png").read_bytes()[:8] == PNG_MAGIC
     with open(tmp_path / "fig2.csv", newline="") as handle:
         rows = list(csv.DictReader(handle))
