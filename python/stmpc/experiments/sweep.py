@@ -509,7 +509,8 @@ def sweep_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
     parser.add_argument("--seed", type=_nonnegative_int, default=None,
                         help="first seed; runs use seed, seed+1, ... (default: simulation.seed)")
     parser.add_argument("--mode", type=_choices(MODES), default=["self_triggered"],
-                        help="self_triggered, periodic, open_loop (comma separated)")
+                        help="self_triggered, periodic, open_loop (comma separated; T_max "
+                             "does not change periodic and open-loop runs)")
     parser.add_argument("--disturbance", type=_choices(DISTURBANCES), default=None,
                         help="uniform, vertex, zero (comma separated; default: "
                              "simulation.disturbance)")
