@@ -28,7 +28,7 @@ def hull(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         h = ConvexHull(Z)
     except QhullError:
         try:  # nearly degenerate input: Qhull's exact-merge mode, no joggling
-            h = ConvexHull(Z, qhull_options="Qt Qbb Qc Qz Q12")
+            h = ConvexHull(Z, qhull_options="Qt Qbb Qc Q12")
         except QhullError as err:
             raise SolverError(f"Qhull could not build the hull: {err}") from err
     eq = h.equations
