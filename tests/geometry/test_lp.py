@@ -70,6 +70,12 @@ def test_bad_data_is_an_error_not_an_answer():
     assert np.isnan(solve_lp([1.0, np.nan], [[1, 0]], [1]).value)
 
 
+def test_tiny_matrix_entries_are_a_warning_not_a_refusal():
+    # HiGHS drops |a_ij| < 1e-9 with a warning; the LP is still solved
+    res = solve_lp([1.0, 1.0], [[-1.0, 1e-12], [0.0, -1.0]], [0.0, 0.0])
+    assert res.ok and res.value == pytest.approx(0.0, abs=1e-9)
+
+
 def test_zero_variables():
     assert solve_lp(np.zeros(0), np.zeros((1, 0)), [1.0]).status == "optimal"
     assert solve_lp(np.zeros(0), np.zeros((1, 0)), [-1.0]).status == "infeasible"

@@ -24,6 +24,7 @@ from stmpc.geometry.ops import (
     VERTEX_DIM,
     affine_frame,
     chebyshev_ball,
+    clip,
     contains_point,
     intersection,
     remove_redundancy,
@@ -64,11 +65,6 @@ class _Member:
         return np.all(self.slack(X) <= tol, axis=1)
 
 
-def _reduced(A: np.ndarray, b: np.ndarray, tol: float) -> HPolytope:
-    """A piece as a redundancy-free H-polytope with its vertices."""
-    return remove_redundancy(HPolytope(A, b), tol)
-
-
 def _overlaps(R: HPolytope, VR: np.ndarray, Q: _Member, S: np.ndarray, tol: float) -> bool:
     """Whether ``R ∩ Q`` may have interior (False is a proof that it has none).
 
@@ -107,19 +103,17 @@ def _subtract(R: HPolytope, Q: _Member, tol: float) -> list[HPolytope]:
         return [R]
     cutting = np.flatnonzero(smax > tol)
     pieces: list[HPolytope] = []
-    cur_A, cur_b, cur_V = R.A, R.b, VR
+    cur = R
     for step, i in enumerate(cutting):
         q, h = Q.A[i], Q.b[i]
-        s = cur_V @ q - h
+        s = cur.vertices @ q - h
         if s.max() > tol:
-            pieces.append(_reduced(np.vstack([cur_A, -q]), np.append(cur_b, -h), tol))
+            pieces.append(clip(cur, -q, -h, tol))
         if s.min() >= -tol:  # nothing of the remainder is left below this facet
             return pieces
-        cur_A, cur_b = np.vstack([cur_A, q]), np.append(cur_b, h)
         if step + 1 < len(cutting):
-            remainder = _reduced(cur_A, cur_b, tol)
-            cur_A, cur_b, cur_V = remainder.A, remainder.b, remainder.vertices
-            if len(cur_V) <= R.dim:  # no interior left
+            cur = clip(cur, q, h, tol)
+            if len(cur.vertices) <= R.dim:  # no interior left
                 return pieces
     return pieces
 

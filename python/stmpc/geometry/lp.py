@@ -66,7 +66,8 @@ def _solver():
         _local.highs = h
         from highspy import _core
 
-        _local.inf = _core.kHighsInf
+        if _core.kHighsInf != np.inf:  # pragma: no cover - bounds are passed as IEEE ±inf
+            raise ImportError("stmpc.geometry.lp expects HiGHS' infinity to be IEEE inf")
         _local.error = _core.HighsStatus.kError
         _local.status = {
             _core.HighsModelStatus.kOptimal: "optimal",
@@ -94,14 +95,11 @@ def _bounds_arrays(bounds, n: int) -> tuple[np.ndarray, np.ndarray]:
 def _run(c, A, row_lo, row_hi, lo, hi) -> tuple[str, np.ndarray]:
     """Load the model into the thread's solver, run it and return ``(status, x)``."""
     h = _solver()
-    inf = _local.inf
     m, n = A.shape
     h.clearModel()
-    loaded = h.addCols(n, c, np.clip(lo, -inf, inf), np.clip(hi, -inf, inf), 0,
-                       _EMPTY_INT, _EMPTY_INT, _EMPTY_FLOAT)
+    loaded = h.addCols(n, c, lo, hi, 0, _EMPTY_INT, _EMPTY_INT, _EMPTY_FLOAT)
     if m and loaded != _local.error:
-        loaded = h.addRows(m, np.clip(row_lo, -inf, inf), np.clip(row_hi, -inf, inf), m * n,
-                           np.arange(0, m * n, n, dtype=np.int32),
+        loaded = h.addRows(m, row_lo, row_hi, m * n, np.arange(0, m * n, n, dtype=np.int32),
                            np.tile(np.arange(n, dtype=np.int32), m), A.ravel())
     if loaded == _local.error:  # HiGHS refused the data (e.g. |a_ij| ≥ 1e15); a warning
         # (entries below 1e-9 dropped) is not a refusal

@@ -26,7 +26,7 @@ from __future__ import annotations
 import numpy as np
 
 from stmpc.errors import SolverError
-from stmpc.geometry import cdd_adapter, qhull_adapter
+from stmpc.geometry import cdd_adapter, planar, qhull_adapter
 from stmpc.geometry.lp import maximize_many, solve_lp
 from stmpc.geometry.polytope import HPolytope
 
@@ -57,28 +57,10 @@ def unit_rows(P: HPolytope, tol: float = TOL) -> tuple[np.ndarray, np.ndarray, b
 
 def _dedupe_points(V: np.ndarray, tol: float) -> np.ndarray:
     """``V`` without repeated points (within ``tol``, ∞-norm; large sets by rounding)."""
-    if len(V) <= 1:
-        return V
     if len(V) > 64:  # grid rounding: near-equal points may survive, which is harmless
         _, first = np.unique(np.round(V / max(tol, 1e-12)), axis=0, return_index=True)
         return V[np.sort(first)]
-    close = np.abs(V[:, None, :] - V[None, :, :]).max(axis=2) <= tol
-    first = np.argmax(close, axis=1)  # index of the first point each one coincides with
-    return V[first == np.arange(len(V))]
-
-
-def _dedupe_rows(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Unit rows with equal normals merged into the tightest one."""
-    if len(b) <= 1:
-        return A, b
-    _, inverse = np.unique(np.round(A, 12), axis=0, return_inverse=True)
-    inverse = inverse.reshape(-1)
-    if inverse.max() + 1 == len(b):
-        return A, b
-    best = np.full(inverse.max() + 1, np.inf)
-    np.minimum.at(best, inverse, b)
-    first = np.unique(inverse, return_index=True)[1]
-    return A[first], best
+    return planar.dedupe_points(V, tol)
 
 
 def box_bounds(P: HPolytope) -> tuple[np.ndarray, np.ndarray] | None:
@@ -171,17 +153,21 @@ def is_empty(P: HPolytope, tol: float = TOL) -> bool:
 
 
 def has_interior(P: HPolytope, tol: float = TOL) -> bool:
-    """Whether ``P`` contains a ball of radius ``> tol`` (Chebyshev radius, one LP).
+    """Whether ``P`` is full-dimensional, beyond the tolerance ``tol``.
 
-    A cached vertex set spanning fewer than ``n`` dimensions answers ``False`` without an LP.
-    On :class:`SolverError`, read "has interior" when an overlap would make something unsafe
-    (determinacy), "no interior" only where dropping the set errs on the safe side.
+    Without cached vertices: the Chebyshev radius exceeds ``tol`` (one LP). With cached
+    vertices, no LP: they must spread by more than ``tol`` along every principal direction
+    (in the plane: some triangle of them is wider than ``tol``). The two criteria agree up to
+    a factor of order ``n`` in the threshold. On :class:`SolverError`, read "has interior"
+    when an overlap would make something unsafe (determinacy), "no interior" only where
+    dropping the set errs on the safe side.
     """
     if P.vertices is not None:
         if len(P.vertices) <= P.dim:
             return False
-        if affine_frame(P.vertices, tol)[1].shape[1] < P.dim:
-            return False
+        if P.dim == 2:
+            return planar.is_full(P.vertices, tol)
+        return affine_frame(P.vertices, tol)[1].shape[1] == P.dim
     return chebyshev_ball(P, tol)[1] > tol
 
 
@@ -278,13 +264,21 @@ def is_subset(inner: HPolytope, outer: HPolytope, tol: float = TOL) -> bool:
 def vertices(P: HPolytope, tol: float = TOL) -> np.ndarray:
     """The vertices of the bounded polytope ``P``, shape ``(k, n)`` (``k = 0`` if empty).
 
-    Cached vertices are returned as they are; otherwise cdd enumerates them (lower-dimensional
-    polytopes included: a point gives one vertex, a segment two). Raises ``ValueError`` for an
-    unbounded ``P``.
+    Cached vertices are returned as they are, a box gives its corners; otherwise cdd enumerates
+    them (lower-dimensional polytopes included: a point gives one vertex, a segment two).
+    Raises ``ValueError`` for an unbounded ``P``.
     """
     if P.vertices is not None:
         return P.vertices
     n = P.dim
+    if n <= 8:
+        box = box_bounds(P)
+        if box is not None:
+            lower, upper = box
+            if np.any(lower > upper):
+                return np.zeros((0, n))
+            corners = np.array(np.meshgrid(*zip(lower, upper, strict=True), indexing="ij"))
+            return _dedupe_points(corners.reshape(n, -1).T, tol)
     A, b, empty = unit_rows(P, tol)
     if empty:
         return np.zeros((0, n))
@@ -361,7 +355,7 @@ def remove_redundancy(P: HPolytope, tol: float = TOL) -> HPolytope:
         return HPolytope.empty(n)
     if A.shape[0] == 0:
         return HPolytope(A, b)
-    A, b = _dedupe_rows(A, b)
+    A, b = planar.dedupe_normals(A, b)
     V = P.vertices
     if V is None:
         points, rays, lines = cdd_adapter.h_to_v(A, b)
@@ -389,7 +383,17 @@ def remove_redundancy(P: HPolytope, tol: float = TOL) -> HPolytope:
 
 def intersection(P: HPolytope, Q: HPolytope, reduce: bool = False, tol: float = TOL
                  ) -> HPolytope:
-    """``P ∩ Q`` (stacked rows); with ``reduce=True`` also :func:`remove_redundancy`."""
+    """``P ∩ Q``: stacked rows; with ``reduce=True`` also :func:`remove_redundancy`.
+
+    Fast path: a planar ``P`` with cached vertices and a ``Q`` of at most 6 rows is clipped
+    row by row (:func:`clip`), so the result comes back redundancy-free with its vertices.
+    """
+    if P.vertices is not None and P.dim == 2 and Q.n_constraints <= 6 and \
+            planar.is_full(P.vertices, tol):
+        R = P
+        for a, beta in zip(Q.A, Q.b, strict=True):
+            R = clip(R, a, beta, tol)
+        return R
     R = HPolytope(np.vstack([P.A, Q.A]), np.concatenate([P.b, Q.b]))
     return remove_redundancy(R, tol) if reduce else R
 
@@ -401,6 +405,30 @@ def split_by_halfspace(P: HPolytope, a: np.ndarray, b: float
     lower = HPolytope(np.vstack([P.A, a]), np.append(P.b, b))
     upper = HPolytope(np.vstack([P.A, -a]), np.append(P.b, -b))
     return lower, upper
+
+
+def clip(P: HPolytope, a: np.ndarray, b: float, tol: float = TOL) -> HPolytope:
+    """``P ∩ {a·x ≤ b}`` without redundant rows and with its vertices (``P`` bounded).
+
+    In the plane, a full-dimensional ``P`` is clipped as a polygon (exact, no LP, no cdd);
+    otherwise the stacked rows go through :func:`remove_redundancy`.
+    """
+    a = np.asarray(a, dtype=float).reshape(-1)
+    norm = float(np.linalg.norm(a))
+    if norm <= _ZERO_ROW:
+        return P if b >= -tol else HPolytope.empty(P.dim)
+    a, b = a / norm, float(b) / norm
+    V = vertices(P, tol)
+    if len(V) == 0:
+        return HPolytope.empty(P.dim)
+    if P.dim == 2 and planar.is_full(V, tol):
+        A2, b2, V2 = planar.clip(*unit_rows(P, tol)[:2], V, a, b, tol)
+        if len(V2) == 0:
+            return HPolytope.empty(2)
+        if not planar.is_full(V2, tol):
+            return from_vertices(V2, tol)
+        return HPolytope(A2, b2, vertices=V2)
+    return remove_redundancy(HPolytope(np.vstack([P.A, a]), np.append(P.b, b)), tol)
 
 
 def affine_map(P: HPolytope, M: np.ndarray, c: np.ndarray | None = None) -> HPolytope:
@@ -425,15 +453,20 @@ def affine_map(P: HPolytope, M: np.ndarray, c: np.ndarray | None = None) -> HPol
 
 
 def minkowski_sum(P: HPolytope, Q: HPolytope, tol: float = TOL) -> HPolytope:
-    """``P ⊕ Q = {p + q}``, exact: the hull of all sums of vertices (cdd), vertices cached.
+    """``P ⊕ Q = {p + q}``, exact, with its vertices cached; both must be bounded.
 
-    Both must be bounded. An empty operand gives the empty set.
+    In the plane (both full-dimensional) by the support function on the edge normals of both
+    (:func:`stmpc.geometry.planar.minkowski`); otherwise the hull of all vertex sums (Qhull).
+    An empty operand gives the empty set.
     """
     if P.dim != Q.dim:
         raise ValueError("minkowski_sum: dimensions differ")
     VP, VQ = vertices(P, tol), vertices(Q, tol)
     if len(VP) == 0 or len(VQ) == 0:
         return HPolytope.empty(P.dim)
+    if P.dim == 2 and planar.is_full(VP, tol) and planar.is_full(VQ, tol):
+        A, b, V = planar.minkowski(unit_rows(P, tol)[0], VP, unit_rows(Q, tol)[0], VQ, tol)
+        return HPolytope(A, b, vertices=V)
     sums = (VP[:, None, :] + VQ[None, :, :]).reshape(-1, P.dim)
     return from_vertices(sums, tol)
 
