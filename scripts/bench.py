@@ -9,8 +9,18 @@ Sections (``--section``):
   optimal costs, and the machine's core count. The first ``bnb`` call of a fresh planner (which
   also builds the cached rows of ``(t, I)``) is reported on its own as ``cold``.
 
+* ``closed_loop`` — the self-triggered loop on each scenario of ``--scenarios`` (default the
+  drone and the planar double integrator) with the set backend ``--backend``: the cold
+  computation of the robust feasible sets (median of ``--set-repeats``), one-step belief
+  prediction, the trigger-time procedure and Problem 1 as timed inside ``--runs`` closed-loop
+  runs (every trigger of every run), and the whole run (feasible sets cached). Prints medians,
+  IQRs and counts per scenario, the issue's targets, and the ratio of each figure to the
+  first scenario's.
+
 Example::
 
+    python scripts/bench.py --section closed_loop
+    python scripts/bench.py --section closed_loop --backend julia
     python scripts/bench.py --section planner
     python scripts/bench.py --section planner --repeats 200 --scip-repeats 3 --K 0.05 0.3
 """
@@ -78,9 +88,84 @@ def bench_planner(args: argparse.Namespace) -> int:
     return 0
 
 
+def _closed_loop_figures(path: Path, args: argparse.Namespace) -> dict[str, dict[str, float]]:
+    """Timings (s lists turned into ms statistics) of one scenario; see the module docstring."""
+    import time
+
+    from stmpc.control.closed_loop import RunOptions, SelfTriggeredController
+    from stmpc.experiments.scenario_file import load_scenario
+    from stmpc.reach.belief import Piece, predict
+    from stmpc.reach.feasible_sets import compute_feasible_sets
+
+    scenario = load_scenario(path)
+    cold = []
+    for _ in range(args.set_repeats):
+        start = time.perf_counter()
+        sets = compute_feasible_sets(scenario)
+        cold.append(time.perf_counter() - start)
+    controller = SelfTriggeredController(scenario, feasible_sets=sets, backend=args.backend)
+    controller.run(RunOptions("uniform", 10_000))  # warm caches (planner rows, imports)
+    runs = [controller.run(RunOptions("uniform", seed)) for seed in range(args.runs)]
+    trigger = [s for r in runs for s in r.trigger_compute]
+    plans = [s for r in runs for s in r.plan_times]
+    whole = [r.wall_time for r in runs]
+    # One-step prediction along the first run's first plan.
+    context, system = controller.context, scenario.system
+    from stmpc.planning import plan
+
+    first = plan(scenario, 0, scenario.x0, scenario.normal_form.all_indices,
+                 scenario.controller.K)
+    steps = []
+    for _ in range(20):
+        belief = (Piece.observed(scenario.x0, scenario.normal_form.all_indices),)
+        for k in range(min(scenario.controller.T_max, scenario.horizon)):
+            start = time.perf_counter()
+            belief = predict(belief, k, first.inputs[k], context.backend, context.geometry,
+                             scenario.W, system.B, system.A)
+            steps.append(time.perf_counter() - start)
+    return {
+        "feasible sets (cold)": {**_stats(cold), "n": len(cold), "target": 10_000.0,
+                                 "extra": f"{sets.n_polytopes} polytopes"},
+        "belief prediction (1 step)": {**_stats(steps), "n": len(steps), "target": np.nan,
+                                       "extra": ""},
+        "trigger-time procedure": {**_stats(trigger), "n": len(trigger), "target": 5.0,
+                                   "extra": f"{np.mean([r.mean_interval for r in runs]):.2f} "
+                                            "mean interval"},
+        "Problem 1 in closed loop": {**_stats(plans), "n": len(plans), "target": 3.0,
+                                     "extra": f"{np.mean([r.samples for r in runs]):.2f} "
+                                              "solves/run"},
+        "whole run (sets cached)": {**_stats(whole), "n": len(whole), "target": 200.0,
+                                    "extra": f"T = {scenario.horizon}"},
+    }
+
+
+def bench_closed_loop(args: argparse.Namespace) -> int:
+    """Feasible sets, prediction, trigger procedure, Problem 1 and whole runs per scenario."""
+    figures = {path.stem: _closed_loop_figures(path, args) for path in args.scenarios}
+    names = list(figures)
+    print(f"Closed loop, backend {args.backend}; machine: {os.cpu_count()} cores; "
+          f"{args.runs} runs per scenario (uniform disturbances, scenario K and T_max)")
+    print("times in ms; target: the drone's figure in the issue (4-state: within 5x of the "
+          "drone's)\n")
+    header = (f"{'scenario':>10} {'figure':>28} {'n':>5} {'median':>9} {'IQR':>8} {'max':>9} "
+              f"{'target':>7} {'/' + names[0]:>9}  note")
+    print(header)
+    print("-" * len(header))
+    for name in names:
+        for figure, st in figures[name].items():
+            ratio = st["median"] / figures[names[0]][figure]["median"]
+            target = "" if not np.isfinite(st["target"]) else f"{st['target']:g}"
+            print(f"{name:>10} {figure:>28} {st['n']:>5d} {st['median']:>9.3f} "
+                  f"{st['iqr']:>8.3f} {st['max']:>9.3f} {target:>7} {ratio:>8.2f}x  "
+                  f"{st['extra']}")
+    return 0
+
+
 #: Section name -> (function, one-line description).
 SECTIONS: dict[str, tuple[Callable[[argparse.Namespace], int], str]] = {
     "planner": (bench_planner, "Problem 1 on the drone at t = 0, bnb vs SCIP"),
+    "closed_loop": (bench_closed_loop, "feasible sets, prediction, trigger time, Problem 1 "
+                                       "and whole runs per scenario"),
 }
 
 
@@ -99,6 +184,14 @@ def build_parser() -> argparse.ArgumentParser:
                         help="robustness thresholds (planner section)")
     parser.add_argument("--repeats", type=int, default=50, help="bnb solves per K")
     parser.add_argument("--scip-repeats", type=int, default=5, help="SCIP solves per K")
+    parser.add_argument("--scenarios", type=Path, nargs="+",
+                        default=[DRONE, ROOT / "scenarios" / "planar.toml"],
+                        help="scenario files (closed_loop section; ratios to the first)")
+    parser.add_argument("--backend", choices=("python", "julia"), default="python",
+                        help="set backend (closed_loop section)")
+    parser.add_argument("--runs", type=int, default=20, help="closed-loop runs per scenario")
+    parser.add_argument("--set-repeats", type=int, default=3,
+                        help="cold feasible-set computations per scenario")
     return parser
 
 

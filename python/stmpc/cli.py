@@ -444,9 +444,36 @@ def _cmd_plot(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+# --------------------------------------------------------------------------- sweep
+def _add_sweep_parser(subparsers: Any) -> None:
+    from stmpc.experiments.sweep import sweep_parser
+
+    parser = _subparser(
+        subparsers, "sweep", "closed-loop runs over K x T_max x seeds, parallel and resumable",
+        "Simulate every combination of thresholds K, trigger bounds T_max, controller modes,\n"
+        "disturbance models and seeds, in parallel over the cores (a concurrent.futures\n"
+        "executor), appending each finished run to PREFIX.csv / PREFIX.jsonl so that an\n"
+        "interrupted sweep resumes where it stopped. Prints the per-cell summary.",
+        "examples:\n"
+        "  stmpc sweep scenarios/drone.toml --K 0.001,0.05,0.3 --T-max 5,10 --runs 20 "
+        "--out results/sweep\n"
+        "  stmpc sweep scenarios/drone.toml --robust-first-step both --disturbance "
+        "uniform,vertex\n"
+        "  stmpc sweep scenarios/drone.toml --mode periodic,open_loop --runs 20",
+    )
+    sweep_parser(parser)
+    parser.set_defaults(handler=_cmd_sweep)
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from stmpc.experiments.sweep import sweep_main
+
+    return sweep_main(args=args)
+
+
 # --------------------------------------------------------------------------- registry
 _COMMANDS: tuple[Callable[[Any], None], ...] = (
-    _add_check_parser, _add_plan_parser, _add_run_parser, _add_plot_parser,
+    _add_check_parser, _add_plan_parser, _add_run_parser, _add_plot_parser, _add_sweep_parser,
 )
 
 

@@ -36,7 +36,8 @@ def test_robust_first_step_always_satisfies(drone, cache, model, K, T_max):
     for seed in range(4):
         run = controller.run(RunOptions(model, seed))
         assert run.satisfied, (seed, run.robustness, run.events)
-        assert not [e for e in run.events if e.kind in ("infeasible", "violation")]
+        assert not [e for e in run.events
+                    if e.kind in ("infeasible", "violation", "unsafe_first_step")]
         assert run.trigger_times[0] == 0
         assert all(1 <= d <= T_max for d in run.intervals)
 
@@ -46,8 +47,10 @@ def test_paper_mode_runs_and_reports(drone, cache):
     controller = SelfTriggeredController(drone, settings, cache_dir=cache)
     for seed in range(3):
         run = controller.run(RunOptions("vertex", seed))
-        infeasible = any(e.kind == "infeasible" for e in run.events)
-        assert run.satisfied or infeasible
+        # Theorem 1 needs Problem 1 feasible and every applied step safe; a run that loses the
+        # task must show which of the two failed.
+        flagged = any(e.kind in ("infeasible", "unsafe_first_step") for e in run.events)
+        assert run.satisfied or flagged
 
 
 def test_periodic_and_open_loop_baselines(drone, cache):

@@ -81,6 +81,7 @@ class SelfTriggeredController:
             solver=self.settings.solver, time_limit=self.settings.time_limit,
             gap=self.settings.gap,
         )
+        self._unsafe_first = False
         self._shrunk: dict[tuple[int, frozenset[int]], list[HPolytope]] = {}
 
     # ----------------------------------------------------------------- pieces of a step
@@ -192,6 +193,10 @@ class SelfTriggeredController:
             planned = self._usable_inputs(plan_result, T - t)
             tau, belief = self._interval(t, x, indices, planned, feasible, trigger_compute,
                                          reasons)
+            if reasons[-1] == "unsafe" and tau == 1 and self._unsafe_first:
+                events.append(Event(t, "unsafe_first_step",
+                                    "the predicted belief at t+1 is not inside the feasible "
+                                    "sets; the planned input is applied for one step anyway"))
             for k in range(tau):
                 u = planned[k]
                 inputs.append(u)
@@ -239,6 +244,7 @@ class SelfTriggeredController:
         result = trigger_time(t, x, indices, planned, self.context, self.settings.T_max, T)
         compute.append(result.elapsed)
         reasons.append(result.reason)
+        self._unsafe_first = result.reason == "unsafe" and result.unsafe_at == 1
         return result.tau, result.belief
 
 

@@ -15,7 +15,9 @@ class Event:
 
     Kinds: ``infeasible`` (Problem 1 had no solution at the threshold, DESIGN.md §3.3),
     ``no_solution`` / ``solver_error`` (no usable solution at all), ``time_limit`` (incumbent
-    used), ``outside_belief`` (observation in no predicted piece, §3.4), ``violation`` (a
+    used), ``unsafe_first_step`` (the trigger procedure found the belief one step ahead outside
+    the feasible sets, so the input applied for that step may lose the task — only possible
+    without the robust first step), ``outside_belief`` (observation in no predicted piece, §3.4), ``violation`` (a
     sub-task can no longer be met and is dropped, §3.8), ``robust_step_unavailable`` (the
     robust first step could not be imposed: no next feasible set).
     """
