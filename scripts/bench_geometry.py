@@ -26,7 +26,6 @@ from stmpc.geometry import cdd_adapter, cover, ops
 from stmpc.geometry.lp import solve_lp
 from stmpc.geometry.polytope import HPolytope
 
-
 CLOCK = time.process_time  # CPU time of this process: robust to other jobs on a shared machine
 
 

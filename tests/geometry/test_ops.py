@@ -327,6 +327,30 @@ def test_minkowski_sum_exact(n):
         assert np.abs(S.vertices[:, None] - sums[None]).max(axis=2).min(axis=1).max() < 1e-7
 
 
+@pytest.mark.parametrize("n", [3, 4])
+def test_minkowski_sum_with_a_box_skips_only_non_vertices(n):
+    rng = np.random.default_rng(720 + n)
+    for flat in (False, True):
+        P, cp, _ = random_polytope(rng, n)
+        lo, hi = -rng.uniform(0.05, 0.3, n), rng.uniform(0.05, 0.3, n)
+        if flat:
+            hi[0] = lo[0]  # a box that is flat along the first axis
+        box = HPolytope.box(lo, hi)
+        fast = ops.minkowski_sum(P, box)
+        VP = qhull_vertices(P, cp)
+        corners = np.array(np.meshgrid(*zip(lo, hi, strict=True), indexing="ij")).reshape(n, -1).T
+        sums = (VP[:, None] + corners[None]).reshape(-1, n)
+        D = rng.normal(size=(40, n))
+        np.testing.assert_allclose(ops.support(fast, D), (sums @ D.T).max(axis=0), atol=1e-9)
+        full = ops.from_vertices(sums)
+        assert len(fast.vertices) == len(full.vertices)
+    segment = ops.from_vertices(np.array([np.zeros(n), np.ones(n)]))  # lower-dimensional P
+    S = ops.minkowski_sum(segment, HPolytope.box(-0.1 * np.ones(n), 0.1 * np.ones(n)))
+    D = rng.normal(size=(40, n))
+    ref = np.maximum(0.0, D.sum(axis=1)) + 0.1 * np.abs(D).sum(axis=1)
+    np.testing.assert_allclose(ops.support(S, D), ref, atol=1e-9)
+
+
 def test_minkowski_sum_hand_worked_and_degenerate():
     a = ops.from_vertices(np.array([[0.0, 0.0], [1.0, 0.0]]))
     b = ops.from_vertices(np.array([[0.0, 0.0], [1.0, 1.0]]))

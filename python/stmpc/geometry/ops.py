@@ -385,9 +385,15 @@ def intersection(P: HPolytope, Q: HPolytope, reduce: bool = False, tol: float = 
                  ) -> HPolytope:
     """``P ∩ Q``: stacked rows; with ``reduce=True`` also :func:`remove_redundancy`.
 
-    Fast path: a planar ``P`` with cached vertices and a ``Q`` of at most 6 rows is clipped
-    row by row (:func:`clip`), so the result comes back redundancy-free with its vertices.
+    Fast paths: when the cached vertices of one operand all lie in the other, the result keeps
+    them; a planar ``P`` with cached vertices and a ``Q`` of at most 6 rows is clipped row by
+    row (:func:`clip`), so the result comes back redundancy-free with its vertices.
     """
+    for inner, outer in ((P, Q), (Q, P)):  # one inside the other: keep its vertices
+        if inner.vertices is not None and len(inner.vertices) and \
+                np.all(contains_point(outer, inner.vertices, tol)):
+            return HPolytope(np.vstack([P.A, Q.A]), np.concatenate([P.b, Q.b]),
+                             vertices=inner.vertices)
     if P.vertices is not None and P.dim == 2 and Q.n_constraints <= 6 and \
             planar.is_full(P.vertices, tol):
         R = P
@@ -456,8 +462,9 @@ def minkowski_sum(P: HPolytope, Q: HPolytope, tol: float = TOL) -> HPolytope:
     """``P ⊕ Q = {p + q}``, exact, with its vertices cached; both must be bounded.
 
     In the plane (both full-dimensional) by the support function on the edge normals of both
-    (:func:`stmpc.geometry.planar.minkowski`); otherwise the hull of all vertex sums (Qhull).
-    An empty operand gives the empty set.
+    (:func:`stmpc.geometry.planar.minkowski`); otherwise the hull of the vertex sums (Qhull),
+    where a box operand lets most sums be skipped (:func:`_box_sum_candidates`; in 4-D this
+    halves the hull's input). An empty operand gives the empty set.
     """
     if P.dim != Q.dim:
         raise ValueError("minkowski_sum: dimensions differ")
@@ -467,8 +474,37 @@ def minkowski_sum(P: HPolytope, Q: HPolytope, tol: float = TOL) -> HPolytope:
     if P.dim == 2 and planar.is_full(VP, tol) and planar.is_full(VQ, tol):
         A, b, V = planar.minkowski(unit_rows(P, tol)[0], VP, unit_rows(Q, tol)[0], VQ, tol)
         return HPolytope(A, b, vertices=V)
+    for X, VX, Y in ((P, VP, Q), (Q, VQ, P)):
+        box = box_bounds(Y)
+        if box is not None and X.dim <= 8:
+            return from_vertices(_box_sum_candidates(X, VX, *box, tol), tol)
     sums = (VP[:, None, :] + VQ[None, :, :]).reshape(-1, P.dim)
     return from_vertices(sums, tol)
+
+
+def _box_sum_candidates(P: HPolytope, V: np.ndarray, lower: np.ndarray, upper: np.ndarray,
+                        tol: float) -> np.ndarray:
+    """The sums ``v + w`` (``v`` a vertex of ``P``, ``w`` a corner of the box) that can be
+    vertices of ``P ⊕ box``.
+
+    ``v + w`` is a vertex only if some direction ``d`` with the sign pattern ``σ`` of the corner
+    ``w`` (strictly) is normal to ``P`` at ``v``, i.e. lies in the cone of the rows active at
+    ``v``; that needs, for every coordinate ``i``, an active row whose ``i``-th entry has the
+    sign ``σ_i``. Sums failing this necessary condition are dropped (never a true vertex).
+    """
+    n = V.shape[1]
+    A, b, _ = unit_rows(P, tol)
+    # generous activity test: counting a row as active only keeps more candidates
+    active = V @ A.T - b >= -1e-6 * (1.0 + np.abs(b))
+    pos = (active[:, :, None] & (A[None] > _ZERO_ROW)).any(axis=1)
+    neg = (active[:, :, None] & (A[None] < -_ZERO_ROW)).any(axis=1)
+    flat = upper - lower <= tol  # a degenerate side: one corner, no sign condition
+    pos, neg = pos | flat, neg | flat
+    upper_side = np.array(np.meshgrid(*[[False, True]] * n, indexing="ij")).reshape(n, -1).T
+    ok = np.all(np.where(upper_side[None], pos[:, None, :], neg[:, None, :]), axis=2)
+    ok &= ~np.any(upper_side[None] & flat[None, None, :], axis=2)
+    corners = np.where(upper_side, upper, lower)
+    return (V[:, None, :] + corners[None]).reshape(-1, n)[ok.reshape(-1)]
 
 
 def pontryagin_difference(P: HPolytope, W: HPolytope, tol: float = TOL) -> HPolytope:
