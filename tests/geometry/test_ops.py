@@ -17,6 +17,20 @@ from stmpc.geometry.polytope import HPolytope
 DIMS = [1, 2, 3, 4]
 
 
+def bare(P: HPolytope) -> HPolytope:
+    """``P`` without cached vertices (LP / closed-form paths)."""
+    return HPolytope(P.A, P.b)
+
+
+def skew(P: HPolytope) -> HPolytope:
+    """``P`` with a redundant oblique row: no cache, not recognised as a box (cdd paths)."""
+    return HPolytope(np.vstack([P.A, np.ones(P.dim)]), np.append(P.b, 1e3))
+
+
+FORMS = [pytest.param(lambda P: P, id="cached"), pytest.param(bare, id="bare"),
+         pytest.param(skew, id="skew")]
+
+
 def scipy_support(P: HPolytope, d: np.ndarray) -> float:
     res = linprog(-d, A_ub=P.A, b_ub=P.b, bounds=(None, None), method="highs")
     assert res.status == 0
@@ -67,10 +81,12 @@ def test_row_scaling_does_not_change_the_radius():
     assert ops.chebyshev_ball(P)[1] == pytest.approx(0.5)
 
 
-def test_is_empty_respects_the_tolerance_both_ways():
-    assert ops.is_empty(HPolytope.empty(3))
-    assert not ops.is_empty(HPolytope.box([0, 0], [1, 1]))
-    assert not ops.is_empty(HPolytope.box([1, 1], [1, 1]))  # a point is not empty
+@pytest.mark.parametrize("form", FORMS)
+def test_is_empty_respects_the_tolerance_both_ways(form):
+    assert ops.is_empty(form(HPolytope.empty(3)))
+    assert not ops.is_empty(form(HPolytope.box([0, 0], [1, 1])))
+    assert not ops.is_empty(form(HPolytope.box([1, 1], [1, 1])))  # a point is not empty
+    assert ops.is_empty(form(HPolytope.box([1, 1], [0, 1])))  # lower > upper
     gap = HPolytope(np.array([[1.0], [-1.0]]), np.array([-1e-3, 0.0]))  # x ≤ −1e-3, x ≥ 0
     assert ops.is_empty(gap)
     touching = HPolytope(np.array([[1.0], [-1.0]]), np.array([-1e-12, 0.0]))
@@ -79,16 +95,30 @@ def test_is_empty_respects_the_tolerance_both_ways():
     assert ops.is_empty(zero_row)
 
 
-def test_has_interior():
-    assert ops.has_interior(HPolytope.box([0, 0, 0], [1, 1, 1]))
-    assert not ops.has_interior(HPolytope.box([0, 0], [1, 0]))  # segment
-    assert not ops.has_interior(HPolytope.box([0, 0], [0, 0]))  # point
-    assert not ops.has_interior(HPolytope.box([0, 0], [1, 1e-10]))  # thinner than tol
-    assert ops.has_interior(HPolytope.box([0, 0], [1, 1e-3]))
-    assert not ops.has_interior(HPolytope.empty(2))
+@pytest.mark.parametrize("form", FORMS)
+def test_has_interior(form):
+    assert ops.has_interior(form(HPolytope.box([0, 0, 0], [1, 1, 1])))
+    assert not ops.has_interior(form(HPolytope.box([0, 0], [1, 0])))  # segment
+    assert not ops.has_interior(form(HPolytope.box([0, 0], [0, 0])))  # point
+    assert not ops.has_interior(form(HPolytope.box([0, 0], [1, 1e-10])))  # thinner than tol
+    assert ops.has_interior(form(HPolytope.box([0, 0], [1, 1e-3])))
+    assert ops.has_interior(form(HPolytope.box([0, 0, 0], [1, 1e-3, 1])))
+    assert not ops.has_interior(form(HPolytope.box([0, 0, 0], [1, 1e-10, 1])))
+    assert not ops.has_interior(form(HPolytope.empty(2)))
+
+
+def test_has_interior_trusts_a_lower_dimensional_cache():
     seg = HPolytope(HPolytope.box([0, 0], [1, 1]).A, HPolytope.box([0, 0], [1, 1]).b,
                     vertices=np.array([[0.0, 0.0], [1.0, 1.0]]))
-    assert not ops.has_interior(seg)  # the cache says lower-dimensional: trusted
+    assert not ops.has_interior(seg)
+
+
+def test_box_constructor_caches_its_corners():
+    B = HPolytope.box([0, 1], [2, 1])  # flat along y: two distinct corners
+    np.testing.assert_allclose(np.sort(B.vertices[:, 0]), [0, 2])
+    assert HPolytope.box([1, 0], [0, 1]).vertices.shape == (0, 2)
+    assert HPolytope.box(np.zeros(9), np.ones(9)).vertices is None
+    assert len(HPolytope.box(np.zeros(3), np.ones(3)).vertices) == 8
 
 
 def test_contains_point_uses_distances():
@@ -137,15 +167,16 @@ def test_is_subset_with_lp_path_matches_vertex_path():
     assert not ops.is_subset(lifted, box5)  # the cylinder is unbounded along the new axes
 
 
-def test_is_subset_degenerate_cases():
+@pytest.mark.parametrize("form", FORMS)
+def test_is_subset_degenerate_cases(form):
     unit = HPolytope.box([0, 0], [1, 1])
-    assert ops.is_subset(HPolytope.empty(2), unit)
-    assert ops.is_subset(HPolytope.empty(2), HPolytope.empty(2))
-    assert not ops.is_subset(unit, HPolytope.empty(2))
-    assert ops.is_subset(HPolytope.box([0.5, 0.5], [0.5, 0.5]), unit)
-    assert ops.is_subset(HPolytope.box([0, 1], [1, 1]), unit)  # top edge
-    assert not ops.is_subset(HPolytope.box([0, 1], [1.001, 1]), unit)
-    assert ops.is_subset(unit, HPolytope.whole_space(2))
+    assert ops.is_subset(form(HPolytope.empty(2)), unit)
+    assert ops.is_subset(form(HPolytope.empty(2)), HPolytope.empty(2))
+    assert not ops.is_subset(form(unit), HPolytope.empty(2))
+    assert ops.is_subset(form(HPolytope.box([0.5, 0.5], [0.5, 0.5])), unit)
+    assert ops.is_subset(form(HPolytope.box([0, 1], [1, 1])), unit)  # top edge
+    assert not ops.is_subset(form(HPolytope.box([0, 1], [1.001, 1])), unit)
+    assert ops.is_subset(form(unit), HPolytope.whole_space(2))
 
 
 # ----------------------------------------------------------------------------- representations
@@ -162,11 +193,14 @@ def test_vertices_match_qhull(n):
         assert np.abs(V[:, None] - ref[None]).max(axis=2).min(axis=1).max() < 1e-7
 
 
-def test_vertices_of_degenerate_sets():
-    np.testing.assert_allclose(ops.vertices(HPolytope.box([1, 2, 3], [1, 2, 3])), [[1, 2, 3]])
-    seg = ops.vertices(HPolytope.box([0, 2], [1, 2]))
+@pytest.mark.parametrize("form", FORMS)
+def test_vertices_of_degenerate_sets(form):
+    np.testing.assert_allclose(ops.vertices(form(HPolytope.box([1, 2, 3], [1, 2, 3]))),
+                               [[1, 2, 3]])
+    seg = ops.vertices(form(HPolytope.box([0, 2], [1, 2])))
     np.testing.assert_allclose(seg[np.argsort(seg[:, 0])], [[0, 2], [1, 2]])
-    assert ops.vertices(HPolytope.empty(3)).shape == (0, 3)
+    assert ops.vertices(form(HPolytope.empty(3))).shape == (0, 3)
+    assert len(ops.vertices(form(HPolytope.box(np.zeros(3), np.ones(3))))) == 8
     with pytest.raises(ValueError):
         ops.vertices(HPolytope(np.array([[1.0, 0.0]]), np.array([1.0])))
     with pytest.raises(ValueError):
@@ -367,9 +401,10 @@ def test_minkowski_sum_hand_worked_and_degenerate():
 # ----------------------------------------------------------------------------- differences
 
 
-def test_pontryagin_difference_of_boxes():
-    D = ops.pontryagin_difference(HPolytope.box([0, 0], [1, 2]), HPolytope.box([-0.1, -0.2],
-                                                                               [0.1, 0.2]))
+@pytest.mark.parametrize("form", FORMS)
+def test_pontryagin_difference_of_boxes(form):
+    D = ops.pontryagin_difference(HPolytope.box([0, 0], [1, 2]),
+                                  form(HPolytope.box([-0.1, -0.2], [0.1, 0.2])))
     np.testing.assert_allclose(ops.bounding_box(D), [[0.1, 0.2], [0.9, 1.8]])
     assert ops.is_empty(ops.pontryagin_difference(HPolytope.box([0], [1]),
                                                   HPolytope.box([-1], [1])))
@@ -407,8 +442,9 @@ def test_support_agrees_with_lps_and_closed_forms():
         np.testing.assert_allclose(ops.support(P, D), ref, atol=1e-8)
         np.testing.assert_allclose(ops.support(ops.with_vertices(P), D), ref, atol=1e-8)
         np.testing.assert_allclose(ops.support(P, D[:1]), ref[:1], atol=1e-8)
-    box = HPolytope.box([-1, 0], [2, 3])
-    np.testing.assert_allclose(ops.support(box, np.array([[1.0, -1.0], [-2, 0]])), [2.0, 2.0])
+    for box in (HPolytope.box([-1, 0], [2, 3]), bare(HPolytope.box([-1, 0], [2, 3]))):
+        np.testing.assert_allclose(ops.support(box, np.array([[1.0, -1.0], [-2, 0]])),
+                                   [2.0, 2.0])
     assert np.all(ops.support(HPolytope.empty(2), np.eye(2)) == -np.inf)
     half = HPolytope(np.array([[1.0, 0.0], [-1.0, 0.0]]), np.array([1.0, 1.0]))
     np.testing.assert_allclose(ops.support(half, np.array([[1.0, 0], [0, 1.0]])), [1.0, np.inf])

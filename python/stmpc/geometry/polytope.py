@@ -53,12 +53,20 @@ class HPolytope:
 
     @classmethod
     def box(cls, lower: np.ndarray, upper: np.ndarray) -> HPolytope:
-        """The box ``{x : lower ≤ x ≤ upper}``."""
+        """The box ``{x : lower ≤ x ≤ upper}``; up to 8 dimensions its corners come cached."""
         lower = np.asarray(lower, dtype=float).reshape(-1)
         upper = np.asarray(upper, dtype=float).reshape(-1)
         n = lower.size
         eye = np.eye(n)
-        return cls(np.vstack([eye, -eye]), np.concatenate([upper, -lower]))
+        corners = None
+        if n <= 8 and np.all(np.isfinite(lower)) and np.all(np.isfinite(upper)):
+            if np.any(lower > upper):
+                corners = np.zeros((0, n))
+            else:  # one corner per distinct choice of side (a flat side gives one)
+                sides = [(lo,) if lo == hi else (lo, hi) for lo, hi in zip(lower, upper,
+                                                                         strict=True)]
+                corners = np.array(np.meshgrid(*sides, indexing="ij")).reshape(n, -1).T
+        return cls(np.vstack([eye, -eye]), np.concatenate([upper, -lower]), vertices=corners)
 
     @classmethod
     def empty(cls, n: int) -> HPolytope:
