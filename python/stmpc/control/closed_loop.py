@@ -34,6 +34,7 @@ from stmpc.planning import PlannerSettings, plan
 from stmpc.reach.backends import make_backend
 from stmpc.reach.belief import Belief, Piece, predict, refine
 from stmpc.reach.feasible_sets import FeasibleSets, load_or_compute
+from stmpc.reach.safe_backend import SafeBackend
 from stmpc.reach.task_geometry import TaskGeometry
 from stmpc.semantics.robustness import task_robustness
 from stmpc.trigger.procedure import TriggerContext, trigger_time
@@ -43,10 +44,26 @@ MODES = ("self_triggered", "periodic", "open_loop")
 
 @dataclass(frozen=True)
 class RunOptions:
-    """How one run is simulated: the disturbance model and the run's seed."""
+    """How one run is simulated: the disturbance model, the run's seed, and how far the plant
+    may leave the model.
+
+    The plant applies ``w_t = scale · ŵ_t + bias`` with ``ŵ_t`` drawn from ``W`` by the model:
+    ``scale > 1`` or a nonzero ``bias`` take the disturbance outside ``W`` (an off-model plant,
+    DESIGN.md §3.4). ``drop_measurements``: instants at which a trigger's measurement is lost;
+    the controller then keeps applying its last plan for one more step, predicts its belief
+    through that step, and measures at the next instant (event ``measurement_dropped``).
+    """
 
     disturbance: str = "uniform"
     seed: int = 0
+    scale: float = 1.0
+    bias: tuple[float, ...] | None = None
+    drop_measurements: tuple[int, ...] = ()
+
+    @property
+    def on_model(self) -> bool:
+        """Whether the plant is the model (disturbances in ``W``, every measurement arrives)."""
+        return self.scale == 1.0 and not self.bias and not self.drop_measurements
 
 
 class SelfTriggeredController:
@@ -71,7 +88,8 @@ class SelfTriggeredController:
             feasible_sets = load_or_compute(scenario, cache_dir)
         self.feasible_sets = feasible_sets
         system = scenario.system
-        self.backend = make_backend(backend, system.A, system.B, scenario.W)
+        self.backend = SafeBackend(make_backend(backend, system.A, system.B, scenario.W),
+                                   system.A, system.B, scenario.W)
         self.context = (
             TriggerContext(self.backend, self.geometry, feasible_sets, system.A, system.B,
                            scenario.W)
@@ -81,7 +99,7 @@ class SelfTriggeredController:
             solver=self.settings.solver, time_limit=self.settings.time_limit,
             gap=self.settings.gap,
         )
-        self._unsafe_first = False
+        self._trace = _Trace()
         self._shrunk: dict[tuple[int, frozenset[int]], list[HPolytope]] = {}
 
     # ----------------------------------------------------------------- pieces of a step
@@ -131,89 +149,109 @@ class SelfTriggeredController:
         options = options or RunOptions(self.scenario.simulation.disturbance,
                                         self.scenario.simulation.seed)
         start = time.perf_counter()
-        scenario, form, settings = self.scenario, self.form, self.settings
+        scenario, form = self.scenario, self.form
         T, system = form.horizon, scenario.system
         rng = np.random.default_rng(options.seed)
-        disturbances = sample_disturbances(scenario.W, options.disturbance, T, rng)
+        disturbances = options.scale * sample_disturbances(scenario.W, options.disturbance, T,
+                                                           rng)
+        if options.bias:
+            disturbances = disturbances + np.asarray(options.bias, dtype=float)
+        drops = set(options.drop_measurements) - {0}
         x = np.asarray(scenario.x0, dtype=float)
         states, inputs = [x], []
+        self._trace = _Trace()
+        trace = self._trace
+        self.backend.drain_faults()
         indices = form.all_indices
         belief: Belief | None = None
         observed: dict[int, np.ndarray] = {}
-        triggers: list[int] = []
-        events: list[Event] = []
-        plan_times: list[float] = []
-        trigger_compute: list[float] = []
-        reasons: list[str] = []
-        remaining: list[tuple[int, ...]] = []
-        t = 0
-        plan_result = None
+        planned, plan_start = np.zeros((0, system.m)), 0
+        t, tau = 0, 0
         while t < T:
-            triggers.append(t)
-            observed[t] = x
-            if belief is not None:
-                piece = refine(belief, x, self.backend)
-                if piece is None:
-                    indices = self.remaining_from_history(observed, t)
-                    events.append(Event(t, "outside_belief",
-                                        "observation in no predicted piece; remaining set "
-                                        f"recomputed from observations: {sorted(indices)}"))
-                else:
-                    indices = piece.indices
-            elif t > 0:  # periodic without a belief: every instant is observed
-                indices = self.form.update(indices, states[-2], t - 1)
-            for i in self.lost_subtasks(t, x, indices):
-                indices = indices - {i}
-                events.append(Event(t, "violation", f"sub-task {i} can no longer be met"))
-            remaining.append(tuple(sorted(indices)))
-            choices = ()
-            if settings.robust_first_step and self.feasible_sets is not None:
-                robust = self.robust_step_choices(t, x, indices)
-                if robust is None:
-                    events.append(Event(t, "robust_step_unavailable",
-                                        "next feasible set is empty"))
-                else:
-                    choices = robust
-            plan_result = plan(scenario, t, x, indices, settings.K,
-                               first_input_choices=choices, settings=self.planner_settings)
-            if not plan_result.feasible and choices:
-                events.append(Event(t, "robust_step_infeasible",
-                                    "Problem 1 with the robust first step: "
-                                    + plan_result.message))
-                plan_result = plan(scenario, t, x, indices, settings.K,
-                                   settings=self.planner_settings)
-            plan_times.append(plan_result.solve_time)
-            if plan_result.status == "time_limit":
-                events.append(Event(t, "time_limit", "solver time limit; incumbent used"))
-            feasible = plan_result.feasible
-            if not feasible:
-                kind = "infeasible" if plan_result.status == "infeasible" else (
-                    "solver_error" if plan_result.status == "error" else "no_solution")
-                events.append(Event(t, kind, plan_result.message))
-            planned = self._usable_inputs(plan_result, T - t)
-            tau, belief = self._interval(t, x, indices, planned, feasible, trigger_compute,
-                                         reasons)
-            if reasons[-1] == "unsafe" and tau == 1 and self._unsafe_first:
-                events.append(Event(t, "unsafe_first_step",
-                                    "the predicted belief at t+1 is not inside the feasible "
-                                    "sets; the planned input is applied for one step anyway"))
+            if t in drops and belief is not None and t - plan_start < len(planned):
+                trace.event(t, "measurement_dropped",
+                            "no measurement: the last plan is applied one more step")
+                u = planned[t - plan_start]
+                belief = predict(belief, t, u, self.backend, self.geometry, scenario.W,
+                                 system.B, system.A) if self.context is not None else None
+                tau = 1
+            else:
+                indices, belief = self._observe(t, x, indices, belief, observed, states)
+                planned, feasible = self._plan(t, x, indices)
+                plan_start = t
+                tau, belief = self._interval(t, x, indices, planned, feasible)
             for k in range(tau):
-                u = planned[k]
+                u = planned[t + k - plan_start]
                 inputs.append(u)
                 x = system.step(x, u, disturbances[t + k])
                 states.append(x)
+            for fault in self.backend.drain_faults():
+                trace.event(t, "numerical_fallback", fault)
             t += tau
         states_arr = np.array(states)
         inputs_arr = np.array(inputs).reshape(T, system.m)
         rho = task_robustness(scenario.task, states_arr)
         return RunResult(
             seed=options.seed, mode=self.mode, states=states_arr, inputs=inputs_arr,
-            disturbances=disturbances, trigger_times=tuple(triggers),
+            disturbances=disturbances, trigger_times=tuple(trace.triggers),
             cost=scenario.cost.evaluate(inputs_arr), robustness=float(rho),
-            events=tuple(events), plan_times=tuple(plan_times),
-            trigger_compute=tuple(trigger_compute), stop_reasons=tuple(reasons),
-            remaining_sets=tuple(remaining), wall_time=time.perf_counter() - start,
+            events=tuple(trace.events), plan_times=tuple(trace.plan_times),
+            trigger_compute=tuple(trace.trigger_compute), stop_reasons=tuple(trace.reasons),
+            remaining_sets=tuple(trace.remaining), wall_time=time.perf_counter() - start,
         )
+
+    def _observe(self, t: int, x: np.ndarray, indices: frozenset[int], belief: Belief | None,
+                 observed: dict[int, np.ndarray], states: list[np.ndarray]
+                 ) -> tuple[frozenset[int], Belief | None]:
+        """Alg. 1 lines 3–4: observe ``x`` at ``t``, refine the belief, settle the remaining set
+        (DESIGN.md §3.2, §3.4, §3.8)."""
+        trace = self._trace
+        trace.triggers.append(t)
+        observed[t] = x
+        if belief is not None:
+            piece = refine(belief, x, self.backend)
+            if piece is None:
+                indices = self.remaining_from_history(observed, t)
+                trace.event(t, "outside_belief",
+                            "observation in no predicted piece; remaining set recomputed "
+                            f"from observations: {sorted(indices)}")
+            else:
+                indices = piece.indices
+        elif t > 0:  # periodic without a belief: every instant is observed
+            indices = self.form.update(indices, states[-2], t - 1)
+        for i in self.lost_subtasks(t, x, indices):
+            indices = indices - {i}
+            trace.event(t, "violation", f"sub-task {i} can no longer be met")
+        trace.remaining.append(tuple(sorted(indices)))
+        return indices, belief
+
+    def _plan(self, t: int, x: np.ndarray, indices: frozenset[int]) -> tuple[np.ndarray, bool]:
+        """Alg. 1 line 5: Problem 1 with the robust first step when enabled, and the fallbacks
+        of DESIGN.md §3.3; returns the inputs to apply from ``t`` and whether they are a
+        solution of Problem 1."""
+        settings, trace = self.settings, self._trace
+        choices = ()
+        if settings.robust_first_step and self.feasible_sets is not None:
+            robust = self.robust_step_choices(t, x, indices)
+            if robust is None:
+                trace.event(t, "robust_step_unavailable", "next feasible set is empty")
+            else:
+                choices = robust
+        result = plan(self.scenario, t, x, indices, settings.K, first_input_choices=choices,
+                      settings=self.planner_settings)
+        if not result.feasible and choices:
+            trace.event(t, "robust_step_infeasible",
+                        "Problem 1 with the robust first step: " + result.message)
+            result = plan(self.scenario, t, x, indices, settings.K,
+                          settings=self.planner_settings)
+        trace.plan_times.append(result.solve_time)
+        if result.status == "time_limit":
+            trace.event(t, "time_limit", "solver time limit; incumbent used")
+        if not result.feasible:
+            kind = {"infeasible": "infeasible", "error": "solver_error"}.get(result.status,
+                                                                           "no_solution")
+            trace.event(t, kind, result.message)
+        return self._usable_inputs(result, self.form.horizon - t), result.feasible
 
     def _usable_inputs(self, result, steps: int) -> np.ndarray:
         """The planned inputs, or the centre of ``U`` repeated when the solver gave none."""
@@ -226,15 +264,14 @@ class SelfTriggeredController:
         return np.tile((lower + upper) / 2, (steps, 1))
 
     def _interval(self, t: int, x: np.ndarray, indices: frozenset[int], planned: np.ndarray,
-                  feasible: bool, compute: list[float], reasons: list[str]
-                  ) -> tuple[int, Belief | None]:
-        """``τ`` and the predicted belief at ``t + τ`` for the current mode."""
-        T = self.form.horizon
+                  feasible: bool) -> tuple[int, Belief | None]:
+        """Alg. 1 line 6: ``τ`` and the predicted belief at ``t + τ`` for the current mode."""
+        T, trace = self.form.horizon, self._trace
         if self.mode == "open_loop":
-            reasons.append("open_loop")
+            trace.reasons.append("open_loop")
             return T - t, None
         if self.mode == "periodic" or not feasible:
-            reasons.append("periodic" if self.mode == "periodic" else "infeasible")
+            trace.reasons.append("periodic" if self.mode == "periodic" else "infeasible")
             if self.context is None:
                 return 1, None
             belief = predict((Piece.observed(x, indices),), t, planned[0], self.backend,
@@ -242,10 +279,29 @@ class SelfTriggeredController:
                              self.scenario.system.A)
             return 1, belief
         result = trigger_time(t, x, indices, planned, self.context, self.settings.T_max, T)
-        compute.append(result.elapsed)
-        reasons.append(result.reason)
-        self._unsafe_first = result.reason == "unsafe" and result.unsafe_at == 1
+        trace.trigger_compute.append(result.elapsed)
+        trace.reasons.append(result.reason)
+        if result.reason in ("unsafe", "numerical") and result.unsafe_at == 1:
+            trace.event(t, "unsafe_first_step",
+                        "the predicted belief at t+1 is not inside the feasible sets; the "
+                        "planned input is applied for one step anyway")
         return result.tau, result.belief
+
+
+class _Trace:
+    """What one run records as it goes (turned into a :class:`RunResult` at the end)."""
+
+    def __init__(self) -> None:
+        self.triggers: list[int] = []
+        self.events: list[Event] = []
+        self.plan_times: list[float] = []
+        self.trigger_compute: list[float] = []
+        self.reasons: list[str] = []
+        self.remaining: list[tuple[int, ...]] = []
+
+    def event(self, t: int, kind: str, detail: str = "") -> None:
+        """Record an :class:`~stmpc.control.results.Event`."""
+        self.events.append(Event(t, kind, detail))
 
 
 def run_many(scenario: Scenario, seeds: list[int], *, settings: ControllerSettings | None = None,

@@ -16,6 +16,7 @@ from itertools import combinations
 
 import numpy as np
 
+from stmpc.errors import SolverError
 from stmpc.reach.backend import SetBackend
 from stmpc.reach.belief import Belief, Piece, predict
 from stmpc.reach.feasible_sets import FeasibleSets
@@ -27,9 +28,10 @@ class TriggerResult:
     """Outcome of the trigger-time procedure at ``t_s``.
 
     ``tau``: the trigger interval. ``belief``: the predicted belief at ``t_s + tau``.
-    ``reason``: why the search stopped — ``"T_max"``, ``"horizon"`` or ``"unsafe"`` (safety
-    failed at step ``unsafe_at``). ``indeterminate``: steps ``k`` that were safe but not
-    determinate. ``beliefs``: the predicted belief of every step examined.
+    ``reason``: why the search stopped — ``"T_max"``, ``"horizon"``, ``"unsafe"`` (safety
+    failed at step ``unsafe_at``) or ``"numerical"`` (the prediction of step ``unsafe_at``
+    failed even in its outer fallback; read as unsafe). ``indeterminate``: steps ``k`` that
+    were safe but not determinate. ``beliefs``: the predicted belief of every step examined.
     """
 
     tau: int
@@ -101,8 +103,14 @@ def trigger_time(t_s: int, x: np.ndarray, indices: frozenset[int], inputs: np.nd
     unsafe_at = 0
     indeterminate: list[int] = []
     for k in range(1, steps + 1):
-        belief = predict(belief, t_s + k - 1, inputs[k - 1], context.backend, context.geometry,
-                         context.W, context.B, context.A)
+        try:
+            belief = predict(belief, t_s + k - 1, inputs[k - 1], context.backend,
+                             context.geometry, context.W, context.B, context.A)
+        except SolverError:  # no outer approximation could be formed: stop as if unsafe
+            if not beliefs:
+                raise
+            reason, unsafe_at = "numerical", k
+            break
         beliefs.append(belief)
         if not is_safe(belief, t_s + k, context):
             reason, unsafe_at = "unsafe", k
