@@ -256,6 +256,24 @@ def test_from_vertices_of_many_points_keeps_every_facet():
     np.testing.assert_allclose(ours, (sums @ D.T).max(axis=0), atol=1e-7)
 
 
+def test_from_vertices_falls_back_to_cdd_when_qhull_gives_up(monkeypatch):
+    from stmpc.errors import SolverError
+    from stmpc.geometry import qhull_adapter
+
+    def refuse(points):
+        raise SolverError("refused")
+
+    rng = np.random.default_rng(41)
+    pts = rng.normal(size=(12, 3))
+    monkeypatch.setattr(qhull_adapter, "hull", refuse)
+    H = ops.from_vertices(pts)
+    D = rng.normal(size=(30, 3))
+    ours = np.array([scipy_support(HPolytope(H.A, H.b), d) for d in D])
+    np.testing.assert_allclose(ours, (pts @ D.T).max(axis=0), atol=1e-8)
+    assert {i for i in range(len(pts)) if _is_extreme(pts, i)} == {
+        int(np.flatnonzero(np.all(np.isclose(pts, v), axis=1))[0]) for v in H.vertices}
+
+
 def test_from_vertices_degenerate_hulls():
     P = ops.from_vertices(np.array([[0.5, 0.2]]))
     assert ops.contains_point(P, np.array([0.5, 0.2]))

@@ -330,7 +330,12 @@ def from_vertices(V: np.ndarray, tol: float = TOL) -> HPolytope:
         Az, bz = np.array([[1.0], [-1.0]]), np.array([Z.max(), -Z.min()])
         extreme = np.array([int(np.argmax(Z)), int(np.argmin(Z))])
     else:
-        Az, bz, extreme = qhull_adapter.hull(Z)
+        try:
+            Az, bz, extreme = qhull_adapter.hull(Z)
+        except SolverError:  # Qhull gave up on a nearly degenerate set: cdd, then its vertices
+            Az, bz = cdd_adapter.v_to_h(Z)
+            Az, bz, _ = unit_rows(HPolytope(Az, bz), tol)
+            extreme = np.flatnonzero((np.abs(Z @ Az.T - bz) <= max(tol, 1e-9)).sum(axis=1) >= d)
     A = Az @ N.T
     b = bz + A @ x0
     if d < n:
