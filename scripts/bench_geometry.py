@@ -86,23 +86,26 @@ def lifted(rng, n: int, m: int, rows: int) -> HPolytope:
 
 
 def section_project(rng, repeats: int) -> None:
-    print("projection (µs): vertex route vs block elimination")
-    for n, m, rows in ((2, 1, 6), (4, 2, 8)):
-        L = lifted(rng, n, m, rows)
-        A, b, _ = ops.unit_rows(L)
+    print("projection (µs, median over 5 random lifted sets): vertex route vs block elimination")
+    for n, m, rows in ((2, 1, 6), (2, 1, 12), (4, 2, 8), (4, 2, 12)):
+        tv, tb = [], []
+        for _ in range(5):
+            L = lifted(rng, n, m, rows)
+            A, b, _ = ops.unit_rows(L)
 
-        def by_vertices(A=A, b=b, n=n):
-            pts, _, _ = cdd_adapter.h_to_v(A, b)
-            return ops.from_vertices(pts[:, :n])
+            def by_vertices(A=A, b=b, n=n):
+                pts, _, _ = cdd_adapter.h_to_v(A, b)
+                return ops.from_vertices(pts[:, :n])
 
-        def by_block(A=A, b=b, n=n):
-            A2, b2 = cdd_adapter.eliminate(A, b, list(range(n, A.shape[1])))
-            return cdd_adapter.canonical_h(A2, b2)
+            def by_block(A=A, b=b, n=n):
+                A2, b2 = cdd_adapter.eliminate(A, b, list(range(n, A.shape[1])))
+                return cdd_adapter.canonical_h(A2, b2)
 
-        tv = median_us(by_vertices, repeats)
-        tb = median_us(by_block, repeats)
-        print(f"  n = {n + m} ({n}+{m}), {L.n_constraints} rows: vertices {tv:9.1f}   "
-              f"block {tb:9.1f}   faster: {'vertices' if tv < tb else 'block'}")
+            tv.append(median_us(by_vertices, repeats))
+            tb.append(median_us(by_block, repeats))
+        v, k = float(np.median(tv)), float(np.median(tb))
+        print(f"  n = {n + m} ({n}+{m}), {rows + 2 * m} rows: vertices {v:9.1f}   block {k:9.1f}"
+              f"   block/vertices {k / v:5.2f}")
 
 
 def section_ops(rng, repeats: int) -> None:
