@@ -96,3 +96,18 @@ def test_block_elimination_projects_a_simplex():
     probe = np.random.default_rng(3).uniform(-0.5, 1.5, size=(3000, 2))
     truth = (probe[:, 0] >= 0) & (probe[:, 1] >= 0) & (probe.sum(axis=1) <= 1)
     assert np.array_equal(np.all(probe @ A2.T <= b2 + 1e-12, axis=1), truth)
+
+
+@pytest.mark.parametrize(("n", "keep"), [(3, 2), (4, 2), (5, 3)])
+def test_block_elimination_of_random_polytopes(n, keep):
+    rng = np.random.default_rng(60 + n)
+    P, centre, half = random_polytope(rng, n, m=2 * n)
+    A2, b2 = cdd_adapter.canonical_h(*cdd_adapter.eliminate(P.A, P.b, list(range(keep, n))))
+    V = qhull_vertices(P, centre)[:, :keep]
+    # support in many directions (LPs over the eliminated system) equals the projected vertices'
+    from scipy.optimize import linprog
+
+    for d in rng.normal(size=(15, keep)):
+        res = linprog(-d, A_ub=A2, b_ub=b2, bounds=(None, None), method="highs")
+        assert res.status == 0
+        assert -res.fun == pytest.approx((V @ d).max(), abs=1e-7)
