@@ -90,9 +90,13 @@ def _add_check_parser(subparsers: Any) -> None:
         "Validate a scenario file (every key, shape, set and the task) and print a summary:\n"
         "states, inputs, sets, the task's normal form with the window of every sub-task, and\n"
         "how many remaining sets (paper Def. 1) occur over the horizon.",
-        "examples:\n  stmpc check scenarios/drone.toml\n  stmpc check scenarios/planar.toml",
+        "examples:\n  stmpc check scenarios/drone.toml\n  stmpc check scenarios/planar.toml\n"
+        "  stmpc check scenarios/drone.toml --backend julia   # is the Julia backend usable?",
     )
     parser.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="scenario file")
+    parser.add_argument("--backend", choices=("python", "julia"), default=None,
+                        help="also create this set backend for the scenario and report whether "
+                             "it works (fails fast with instructions when Julia is missing)")
     parser.set_defaults(handler=_cmd_check)
 
 
@@ -101,6 +105,12 @@ def _cmd_check(args: argparse.Namespace) -> int:
 
     scenario = load_scenario(args.scenario)
     print(format_summary(scenario, str(args.scenario)))
+    if args.backend is not None:
+        from stmpc.reach.backends import make_backend
+
+        system = scenario.system
+        backend = make_backend(args.backend, system.A, system.B, scenario.W)
+        print(f"backend    {backend.name}: ready")
     return EXIT_OK
 
 
@@ -316,6 +326,15 @@ def _add_run_parser(subparsers: Any) -> None:
                         help="Problem 1 solver (default: controller.solver)")
     parser.add_argument("--backend", choices=("python", "julia"), default="python",
                         help="set backend for beliefs and checks (default python)")
+    off = parser.add_argument_group("off-model plant (DESIGN.md §3.4: the controller must "
+                                    "detect it and recover)")
+    off.add_argument("--disturbance-scale", type=_nonnegative, default=1.0, metavar="S",
+                     help="multiply every disturbance by S (S > 1 leaves W; default 1)")
+    off.add_argument("--bias", type=_vector, default=None, metavar="B1,B2,...",
+                     help="constant vector added to every disturbance (one entry per state)")
+    off.add_argument("--drop-measurement", type=_nonnegative_int, action="append", default=[],
+                     metavar="T", help="the measurement of a trigger at instant T is lost "
+                                       "(repeatable)")
     parser.add_argument("--cache-dir", type=Path, default=None, metavar="DIR",
                         help="feasible-set cache folder (default $STMPC_CACHE_DIR or "
                              "~/.cache/stmpc)")
@@ -346,6 +365,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
     disturbance = args.disturbance or scenario.simulation.disturbance
     mode = "periodic" if args.periodic else "open_loop" if args.open_loop else "self_triggered"
     show = args.progress == "on" or (args.progress == "auto" and sys.stderr.isatty())
+    if args.bias is not None and len(args.bias) != scenario.system.n:
+        raise StmpcError(f"--bias has {len(args.bias)} entries; the state has "
+                         f"{scenario.system.n} ({', '.join(scenario.state_names)})")
+    options = {"scale": args.disturbance_scale,
+               "bias": tuple(args.bias) if args.bias is not None else None,
+               "drop_measurements": tuple(args.drop_measurement)}
     controller = SelfTriggeredController(scenario, controller_settings, backend=args.backend,
                                          cache_dir=args.cache_dir, mode=mode)
     results = []
@@ -354,7 +379,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     with tqdm(total=runs, desc=f"{scenario.name} {mode}", unit="run", disable=not show,
               file=sys.stderr) as bar:
         for r in range(runs):
-            results.append(controller.run(RunOptions(disturbance, seed + r)))
+            results.append(controller.run(RunOptions(disturbance, seed + r, **options)))
             bar.update(1)
     summary = summarize(results)
     document = {
@@ -364,7 +389,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
                        "robust_first_step": controller_settings.robust_first_step,
                        "mode": mode, "solver": controller_settings.solver,
                        "backend": args.backend},
-        "simulation": {"disturbance": disturbance, "runs": runs, "seed": seed},
+        "simulation": {"disturbance": disturbance, "runs": runs, "seed": seed,
+                       "disturbance_scale": options["scale"], "bias": options["bias"],
+                       "drop_measurements": list(options["drop_measurements"])},
         "runs": [r.to_dict() for r in results],
         "summary": summary,
     }
@@ -566,3 +593,14 @@ def _positive_int(text: str) -> int:
     if value < 1:
         raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {value}")
     return value
+
+
+def _vector(text: str) -> list[float]:
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") \
+            from None
+    if not all(math.isfinite(v) for v in values):
+        raise argparse.ArgumentTypeError(f"expected finite numbers, got {text!r}")
+    return values
