@@ -123,6 +123,9 @@ def section_ops(rng, repeats: int) -> None:
     members = [ops.with_vertices(HPolytope(R.A, R.b + R.A @ shift)) for R, shift in
                ((random_polytope(rng, 2, 6), s) for s in ([0.8, 0.0], [-0.8, 0.3], [0.0, -0.9],
                                                           [0.1, 0.9]))]
+    unit = HPolytope.box([0.0, 0.0], [1.0, 1.0])
+    three = [HPolytope.box([0, 0], [0.6, 1]), HPolytope.box([0.5, 0], [1, 0.6]),
+             HPolytope.box([0.4, 0.5], [1, 1])]
     rows = [
         ("chebyshev_ball", lambda: ops.chebyshev_ball(P)),
         ("is_empty", lambda: ops.is_empty(P)),
@@ -147,6 +150,7 @@ def section_ops(rng, repeats: int) -> None:
         ("is_covered, 4 members, cached", lambda: cover.is_covered(piece, members)),
         ("is_covered, 1 member containing it", lambda: cover.is_covered(piece, [ops.with_vertices(
             HPolytope.box([-5, -5], [5, 5]))])),
+        ("is_covered, joint cover by 3 boxes", lambda: cover.is_covered(unit, three)),
     ]
     print(f"  (is_covered answer for the 4-member case: {cover.is_covered(piece, members)})")
     for name, fn in rows:

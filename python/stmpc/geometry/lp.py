@@ -2,12 +2,13 @@
 
 ``solve_lp`` minimises ``c·x`` subject to ``A_ub x ≤ b_ub``, ``A_eq x = b_eq`` and variable
 bounds. The geometry code solves many tiny LPs (2–10 variables, 5–50 rows), so the fixed cost
-per solve is what matters. Measured on the project machine (``scripts/bench_geometry.py``):
-``scipy.optimize.linprog(method="highs")`` costs about 1.1 ms per tiny LP, HiGHS driven
-directly about 40–50 µs. This module therefore drives HiGHS directly: one ``Highs`` object per
-thread, reused for every solve (``clearModel`` + ``addCols``/``addRows``), with output off,
-presolve off and one thread (HiGHS' parallel scheduler alone costs ~50 µs per run on tiny LPs).
-The solver object carries no result from one call to the next; every call is a fresh model.
+per solve is what matters. Measured on the project machine (``scripts/bench_geometry.py``,
+2-D and 6-D Chebyshev LPs): ``scipy.optimize.linprog(method="highs")`` costs 1.1–1.7 ms per
+tiny LP, HiGHS driven directly 50–300 µs depending on the machine's load (4–10× faster). This
+module therefore drives HiGHS directly: one ``Highs`` object per thread, reused for every
+solve (``clearModel`` + ``addCols``/``addRows``), with output off, presolve off and one thread
+(HiGHS' parallel scheduler alone costs ~50 µs per run on tiny LPs). The solver object carries
+no result from one call to the next; every call is a fresh model.
 
 Failures are never answers: a solve that ends in numerical trouble, a limit or any status other
 than optimal/infeasible/unbounded is retried once with presolve on, and then reported as
