@@ -1,8 +1,10 @@
 """Exact operations on H-polytopes ``P = {x ∈ Rⁿ : A x ≤ b}`` in any dimension (DESIGN.md §3.1).
 
 Every function is pure and exact up to floating-point rounding and the stated tolerance: no
-operation here approximates a set. LPs go through :mod:`stmpc.geometry.lp` (HiGHS), vertex and
-facet enumeration through :mod:`stmpc.geometry.cdd_adapter` (pycddlib).
+operation here approximates a set. LPs go through :mod:`stmpc.geometry.lp` (HiGHS), vertex
+enumeration and variable elimination through :mod:`stmpc.geometry.cdd_adapter` (pycddlib),
+hulls of point sets through :mod:`stmpc.geometry.qhull_adapter` (Qhull), and planar sets with
+known vertices take the closed forms of :mod:`stmpc.geometry.planar`.
 
 Conventions
 
@@ -10,10 +12,10 @@ Conventions
   ``x ∈ P`` up to ``tol`` means ``A_i x ≤ b_i + tol ‖A_i‖`` for every row.
 * Closed forms are used where they exist (boxes: ``h(d) = d·c + |d|·r``; a cached vertex set:
   ``h(d) = max_v d·v``); LPs only where nothing cheaper is exact.
-* ``HPolytope.vertices`` (optional, exact vertex set) is used when present and attached to
-  results when it comes for free (affine maps, hulls, projections by vertices, redundancy
-  removal). Use :func:`with_vertices` to compute it once for a set that is queried often
-  (feasible-set members, the disturbance set ``W``).
+* ``HPolytope.vertices`` (optional V-representation, see :class:`HPolytope`) is used when
+  present and attached to results when it comes for free (boxes, affine maps, sums, hulls,
+  clips, projections by vertices, redundancy removal). Use :func:`with_vertices` to compute it
+  once for a set that is queried often (feasible-set members, the disturbance set ``W``).
 * An LP or cdd failure raises :class:`~stmpc.errors.SolverError`; nothing reads a failure as
   "empty" or "contained". Each predicate documents the safe reading for callers that must
   continue after such an error.
