@@ -88,7 +88,12 @@ class Scenario:
         return replace(self, controller=replace(self.controller, **controller))
 
     def model_hash(self) -> str:
-        """SHA-256 of everything the feasible sets depend on (dynamics, X, U, W, task, T)."""
+        """SHA-256 of everything the feasible sets depend on (dynamics, X, U, W, task, T).
+
+        The task enters in its canonical printed form, so spellings of the same task agree.
+        """
+        from stmpc.spec.printing import format_task
+
         payload = {
             "A": self.system.A.tolist(),
             "B": self.system.B.tolist(),
@@ -96,6 +101,6 @@ class Scenario:
             "U": self.U.to_dict(),
             "W": self.W.to_dict(),
             "T": self.horizon,
-            "task": repr(self.task.parts),
+            "task": format_task(self.task, self.state_names),
         }
         return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()

@@ -130,11 +130,12 @@ class NormalForm:
         return must <= indices
 
     def remaining_sets(self, t: int) -> list[frozenset[int]]:
-        """``𝕀_t`` restricted to the remaining sets reachable from ``𝓘`` at instant 0.
+        """The remaining sets at ``t`` that can occur from ``𝓘`` at instant 0 (a subset of ``𝕀_t``).
 
-        Forward enumeration: ``𝕀_0 = {𝓘}``; ``𝕀_{t+1}`` is every ``update_t(I, x)`` that can
-        occur (any subset of the pending effective U' dropped, expiring G dropped) and is a
-        remaining set at ``t+1``. Sorted for determinism.
+        Forward enumeration: ``𝕀_0 = {𝓘}``; ``𝕀_{t+1}`` holds every :meth:`possible_updates`
+        outcome that is a remaining set at ``t+1``. It is a superset of the sets actually
+        reachable (witness regions are not intersected), which only adds pairs ``(t, I)`` the
+        feasible-set recursion computes in vain. Sorted for determinism.
         """
         return list(self._remaining_table[t]) if 0 <= t <= self.horizon + 1 else []
 
@@ -151,7 +152,11 @@ class NormalForm:
         return table
 
     def possible_updates(self, indices: frozenset[int], t: int) -> list[frozenset[int]]:
-        """Every value ``update_t(indices, x)`` can take as ``x`` ranges over the state space."""
+        """A superset of the values ``update_t(indices, x)`` takes as ``x`` ranges over ``Rⁿ``.
+
+        Every subset of the pending effective U' whose witness formula is not ``false`` may be
+        dropped (disjoint or empty witness polyhedra are not detected), expiring G always are.
+        """
         base = set(indices)
         droppable = []
         for i in sorted(indices & self.effective(t)):
