@@ -221,7 +221,8 @@ def union_difference(P: HPolytope, union: Sequence[HPolytope], tol: float = TOL
     n = P.dim
     if len(V) <= n or affine_frame(V, tol)[1].shape[1] < n:
         return []
-    full = remove_redundancy(P, tol)
+    full = remove_redundancy(P if P.vertices is not None else HPolytope(P.A, P.b, vertices=V),
+                             tol)
     want = n <= VERTEX_DIM
     prepared = [_Member(Q, tol, want) for Q in union]
     result = _remainders(full, prepared, tol, stop_early=False)
