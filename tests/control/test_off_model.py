@@ -72,3 +72,30 @@ def test_a_failing_cover_test_reads_unsafe_and_is_recorded(drone, tmp_path):
     assert run.trigger_times == tuple(range(20))  # nothing is ever called safe: τ = 1
     assert _after(run, "numerical_fallback")
     assert run.satisfied  # the robust first step still protects every applied input
+
+
+def _no_solution(status: str, message: str):
+    from stmpc.planning.result import PlanResult
+
+    def fake_plan(scenario, t, x, indices, K, **kwargs):
+        N, m, n = scenario.horizon - t, scenario.system.m, scenario.system.n
+        return PlanResult(status, np.full((N, m), np.nan), np.full((N + 1, n), np.nan),
+                          np.nan, np.nan, np.nan, np.nan, 0.0, "bnb", 0, np.nan, message)
+
+    return fake_plan
+
+
+@pytest.mark.parametrize("status,kind", [("no_solution", "no_solution"),
+                                         ("error", "solver_error")])
+def test_no_usable_solution_falls_back_and_keeps_going(drone, tmp_path, monkeypatch, status,
+                                                       kind):
+    import stmpc.control.closed_loop as loop
+
+    settings = drone.controller.__class__(K=0.05, T_max=5)
+    controller = SelfTriggeredController(drone, settings, cache_dir=tmp_path)
+    monkeypatch.setattr(loop, "plan", _no_solution(status, "injected: SCIP error at node 3"))
+    run = controller.run(RunOptions("uniform", 0))
+    assert run.trigger_times == tuple(range(20))  # every instant observed (DESIGN.md §3.3)
+    events = [e for e in run.events if e.kind == kind]
+    assert len(events) == 20 and "SCIP error at node 3" in events[0].detail
+    np.testing.assert_allclose(run.inputs, 0.0)  # the centre of U
