@@ -77,3 +77,16 @@ def test_planar_beliefs_split_at_the_waypoint_edge(planar):
     # The complement of the box is split into parts with disjoint interiors, so a piece is
     # never predicted twice: at most 3 parts (x < 4; x ≥ 4, y < 4; ...) straddle a corner.
     assert len(indices) <= 4
+
+
+def test_a_flat_disturbance_set_keeps_every_realised_state(drone):
+    # W acting on the altitude only: every predicted piece is a segment (no interior).
+    from dataclasses import replace
+
+    from stmpc.geometry.polytope import HPolytope
+
+    flat = replace(drone, W=HPolytope.box([-0.05, 0.0], [0.05, 0.0]))
+    x = np.array([11.5, 0.5])
+    belief = _check_outer(flat, 3, x, frozenset({0, 1, 2}), np.zeros((3, 1)), 2_000, "uniform",
+                          seed=6)
+    assert belief, "a flat piece must not vanish when it is split"

@@ -65,6 +65,11 @@ def predict(belief: Sequence[Piece], t: int, u: np.ndarray, backend: SetBackend,
             out.append(Piece(backend.step(piece.polytope, u), cells[0].outcome))
             continue
         parts = backend.split(piece.polytope, [c.polytope for c in cells])
+        if all(part is None for part in parts):
+            # A piece without interior (a lower-dimensional W): split by nonempty, not by
+            # full-dimensional intersections, so that no reachable state is lost.
+            parts = [None if backend.is_empty(q) else q for q in
+                     (backend.intersection(piece.polytope, c.polytope) for c in cells)]
         for part, cell in zip(parts, cells, strict=True):
             if part is not None:
                 out.append(Piece(backend.step(part, u), cell.outcome))

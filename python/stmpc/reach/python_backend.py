@@ -35,9 +35,24 @@ class PythonBackend:
         return ops.minkowski_sum(mapped, self.W)
 
     def split(self, piece: HPolytope, cells: Sequence[HPolytope]) -> list[HPolytope | None]:
-        """``P ∩ C_k`` for each cell, ``None`` where it has no interior."""
+        """``P ∩ C_k`` for each cell, ``None`` where it has no interior.
+
+        When ``P`` carries its vertices two cases need no LP: every vertex inside the cell
+        (``P ⊆ C_k``, the part is ``P`` itself) and every vertex beyond one facet of the cell
+        (the intersection lies in a slab of width ``tol``: no interior).
+        """
         out: list[HPolytope | None] = []
+        V = piece.vertices
         for cell in cells:
+            if V is not None and len(V) and cell.n_constraints:
+                norms = np.linalg.norm(cell.A, axis=1)
+                slack = (V @ cell.A.T - cell.b) / norms
+                if np.all(slack <= self.tol):
+                    out.append(piece)
+                    continue
+                if np.any(np.all(slack >= -self.tol, axis=0)):
+                    out.append(None)
+                    continue
             part = ops.intersection(piece, cell)
             out.append(part if ops.has_interior(part, tol=self.tol) else None)
         return out
