@@ -25,6 +25,7 @@ the JSONL, released when the store is closed or its process dies.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import hashlib
 import io
@@ -294,9 +295,9 @@ class ResultsStore:
             _warn(f"{self.csv_path}: {len(corrupted)} corrupted row(s) skipped (line "
                   f"{_line_numbers(corrupted)}); their runs count as not done")
         if unpaired:
-            _warn(f"{self.csv_path}: {len(unpaired)} row(s) without their JSON line in "
-                  f"{self.jsonl_path.name} skipped (line {_line_numbers(unpaired)}); their "
-                  "runs count as not done")
+            _warn(f"{self.csv_path}: {len(unpaired)} row(s) with no valid JSON line in "
+                  f"{self.jsonl_path.name} skipped (line {_line_numbers(unpaired)}; the row or "
+                  "its JSON line is corrupted or missing); their runs count as not done")
         return out
 
     def _json_docs(self) -> Iterator[tuple[RunKey, dict]]:
@@ -311,6 +312,8 @@ class ResultsStore:
                 doc = json.loads(raw)
                 if not isinstance(doc, dict):
                     raise ValueError("not an object")
+                if verified is None and doc.get("format", 1) == JSONL_FORMAT:
+                    raise ValueError("checksum missing")
             except ValueError:  # also UnicodeDecodeError, json.JSONDecodeError
                 corrupted.append(number)
                 continue
@@ -418,6 +421,12 @@ class ResultsStore:
 
     def close(self) -> None:
         """Close the files and release the lock (idempotent)."""
+        if self._jsonl_fd is not None:
+            # Explicitly: a child process forked meanwhile shares the locked descriptor.
+            with contextlib.suppress(ImportError, OSError):
+                import fcntl
+
+                fcntl.flock(self._jsonl_fd, fcntl.LOCK_UN)
         for fd in (self._csv_fd, self._jsonl_fd):
             if fd is not None:
                 os.close(fd)
