@@ -27,10 +27,21 @@ Ray works through a three-line adapter (``ObjectRef.future()`` is a
 The workers need ``stmpc`` importable; the executor passed in is not shut down.
 
 **Resuming.** With ``results=<prefix>`` every finished run is appended to ``<prefix>.csv`` and
-``<prefix>.jsonl`` (:class:`~stmpc.experiments.results_io.ResultsStore`: whole lines, flushed
-and fsync-ed, a half-written trailing line ignored) and a restarted sweep skips every run whose
+``<prefix>.jsonl`` (:class:`~stmpc.experiments.results_io.ResultsStore`: whole lines, fsync-ed,
+checksummed; a half-written trailing line ignored) and a restarted sweep skips every run whose
 key is already there. The key is scenario name, :func:`config_hash`, mode, robust first step,
 disturbance, K, T_max and seed.
+
+**Stopping.** A run is kept once both of its lines are written, whatever stops the sweep
+afterwards (SIGKILL included). On Ctrl-C (``KeyboardInterrupt``) the jobs not started are
+cancelled, the ones running get :data:`INTERRUPT_GRACE` seconds to finish and be written, the
+remaining workers are killed, and ``KeyboardInterrupt`` is raised again; ``stmpc sweep`` then
+prints ``interrupted; N runs kept, resume with the same command`` and exits with 130 (143 on
+SIGTERM). The pool's workers ignore SIGINT (the terminal sends it to the whole process group:
+only this process handles it) and exit by themselves when this process dies. When a worker
+dies (e.g. killed by the OOM killer) the pool is replaced and the unfinished jobs run again,
+at most :data:`MAX_POOL_RESTARTS` times a sweep; then, or when an executor passed in fails a
+job, its runs become :class:`RunFailure` s (retried by the next resume).
 
 **Determinism.** A run's disturbances come from ``numpy.random.default_rng(seed)`` and its
 result depends only on its cell and seed, so the records — every column but ``wall_time`` —
@@ -41,17 +52,28 @@ Records are sorted by key before anything is summarised.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import hashlib
 import itertools
 import json
 import math
 import os
+import signal
 import sys
+import threading
 import time
 import traceback
+import warnings
 from collections import OrderedDict
-from collections.abc import Callable, Iterable, Mapping, Sequence
-from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from concurrent.futures import (
+    BrokenExecutor,
+    Executor,
+    Future,
+    ProcessPoolExecutor,
+    as_completed,
+    wait,
+)
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -272,18 +294,143 @@ def _run_seeds(job: _Job) -> list[tuple[RunRecord, dict] | RunFailure]:
 
 #: Most seeds in one job: at most this many runs per worker are lost when a sweep is killed.
 MAX_CHUNK = 10
+#: How many times a sweep replaces its process pool after a worker died.
+MAX_POOL_RESTARTS = 2
+#: Seconds an interrupted sweep waits for the jobs already running, to keep their runs.
+INTERRUPT_GRACE = 2.0
+#: Seconds between two checks of a pool worker that its parent process is still alive.
+PARENT_CHECK_PERIOD = 0.2
 
 
-def _completed(executor: Executor | None, jobs: list[_Job], futures: list[Future]):
-    """``(items, cpu)`` of each job as it completes: in this process, one job after the other,
-    when ``executor`` is ``None``; else all submitted at once (``futures`` is filled)."""
-    if executor is None:
-        for job in jobs:
-            yield _run_job(job)
+def _init_worker(parent: int) -> None:
+    """Initializer of the sweep's pool processes: Ctrl-C is the parent's to handle (ignored
+    here), SIGTERM kills (the default), and the process exits once ``parent`` is gone."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    threading.Thread(target=_watch_parent, args=(parent,), daemon=True,
+                     name="stmpc-parent-watch").start()
+
+
+def _watch_parent(parent: int) -> None:
+    while os.getppid() == parent:
+        time.sleep(PARENT_CHECK_PERIOD)
+    os._exit(1)  # orphaned: nobody will read this worker's results
+
+
+@contextlib.contextmanager
+def _sigint_held() -> Iterator[None]:
+    """Hold Ctrl-C while pool processes may be forked (a child forked before its initializer
+    ran would print a traceback of its own), then deliver it. No-op off the main thread."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
         return
-    futures.extend(executor.submit(_run_job, job) for job in jobs)
-    for future in as_completed(futures):
-        yield future.result()
+    caught: list[int] = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: caught.append(signum))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if caught:
+        if callable(previous):
+            previous(signal.SIGINT, None)
+        elif previous != signal.SIG_IGN:
+            raise KeyboardInterrupt
+
+
+class _Pool:
+    """The process pool :func:`run_sweep` owns: workers set up by :func:`_init_worker`,
+    replaceable after a worker died, killable on interrupt."""
+
+    def __init__(self, workers: int):
+        self.workers = workers
+        self.restarts = 0
+        self.executor = self._new()
+
+    def _new(self) -> ProcessPoolExecutor:
+        return ProcessPoolExecutor(self.workers, initializer=_init_worker,
+                                   initargs=(os.getpid(),))
+
+    def replace(self) -> None:
+        self.close(kill=True)
+        self.executor = self._new()
+        self.restarts += 1
+
+    def close(self, kill: bool = False) -> None:
+        """Shut the pool down; with ``kill``, running jobs are killed instead of awaited."""
+        if kill:  # ProcessPoolExecutor has no public way to stop a running call before 3.14
+            for process in list((getattr(self.executor, "_processes", None) or {}).values()):
+                process.kill()
+        self.executor.shutdown(wait=True, cancel_futures=True)
+
+
+Handler = Callable[[list, float], None]
+
+
+def _execute(jobs: list[_Job], handle: Handler, executor: Executor | None,
+             pool: _Pool | None) -> None:
+    """Run ``jobs``, calling ``handle(items, cpu)`` here as each one completes: one after the
+    other in this process when there is neither ``executor`` nor ``pool``; else all submitted
+    at once (module docstring, *Stopping*, for interrupts and lost jobs)."""
+    if executor is None and pool is None:
+        for job in jobs:
+            handle(*_run_job(job))
+        return
+    remaining = list(jobs)
+    while remaining:
+        current = pool.executor if pool is not None else executor
+        pending: dict[Future, _Job] = {}
+        lost: list[tuple[_Job, BaseException]] = []
+        with _sigint_held():
+            for job in remaining:
+                try:
+                    pending[current.submit(_run_job, job)] = job
+                except Exception as exc:  # noqa: BLE001 - a broken pool refuses new work
+                    lost.append((job, exc))
+        try:
+            for future in as_completed(list(pending)):
+                job = pending.pop(future)
+                try:
+                    result = future.result()
+                except Exception as exc:  # noqa: BLE001 - the job itself was lost
+                    lost.append((job, exc))
+                    continue
+                handle(*result)
+        except BaseException as exc:
+            for future in pending:
+                future.cancel()
+            if isinstance(exc, KeyboardInterrupt) and pool is not None:
+                _keep_running(pending, handle)
+            raise
+        remaining = []
+        if not lost:
+            break
+        if pool is not None and pool.restarts < MAX_POOL_RESTARTS and all(
+                isinstance(exc, BrokenExecutor) for _, exc in lost):
+            warnings.warn(f"a sweep worker process died ({lost[0][1]}); replacing the pool and "
+                          f"running its {len(lost)} unfinished job(s) again", RuntimeWarning,
+                          stacklevel=3)
+            pool.replace()
+            remaining = [job for job, _ in lost]
+            continue
+        for job, exc in lost:
+            error = f"the job of seeds {list(job.seeds)} was lost: {type(exc).__name__}: {exc}"
+            handle([RunFailure(run_key(job.scenario.name, job.chash, job.cell, s), error)
+                    for s in job.seeds], 0.0)
+
+
+def _keep_running(pending: Mapping[Future, _Job], handle: Handler) -> None:
+    """After an interrupt: give the jobs already running :data:`INTERRUPT_GRACE` s, and hand
+    over the results of those that finish (a second interrupt stops the wait)."""
+    running = [f for f in pending if not f.cancelled()]
+    if not running:
+        return
+    done, _ = wait(running, timeout=INTERRUPT_GRACE)
+    for future in done:
+        try:
+            result = future.result()
+        except Exception:  # noqa: BLE001 - lost with its worker: run again on resume
+            continue
+        handle(*result)
 
 
 # --------------------------------------------------------------------------- the sweep
@@ -325,11 +472,9 @@ def run_sweep(scenario: Scenario, sweep: Sweep, *, results: str | Path | None = 
             from stmpc.reach.feasible_sets import load_or_compute
 
             sets = load_or_compute(scenario, cache_dir)
-        own_executor = executor is None
         n_workers = max(1, int(workers or os.cpu_count() or 1))
         inline = executor is None and n_workers == 1
-        if executor is None and not inline:
-            executor = ProcessPoolExecutor(n_workers)
+        pool = _Pool(n_workers) if executor is None and not inline else None
         size = chunk_size or (1 if inline else
                               min(MAX_CHUNK, max(1, math.ceil(n_pending / (8 * n_workers)))))
         jobs = [
@@ -338,34 +483,34 @@ def run_sweep(scenario: Scenario, sweep: Sweep, *, results: str | Path | None = 
             for cell, seeds in pending.items() for i in range(0, len(seeds), size)
         ]
         bar = _progress_bar(n_pending, len(done), progress)
-        futures: list[Future] = []
+
+        def handle(items: list, cpu: float) -> None:
+            outcome.cpu_time += cpu
+            for item in items:
+                if isinstance(item, RunFailure):
+                    outcome.failures.append(item)
+                    continue
+                record, run = item
+                if store is not None:
+                    store.append(record, run)
+                records[record.key] = record
+                if keep_runs:
+                    runs[record.key] = run
+                outcome.computed += 1
+            if bar is not None:
+                bar.update(len(items))
+
+        finished = False
         try:
             if store is not None:
                 store.open()
-            for items, cpu in _completed(executor, jobs, futures):
-                outcome.cpu_time += cpu
-                for item in items:
-                    if isinstance(item, RunFailure):
-                        outcome.failures.append(item)
-                        continue
-                    record, run = item
-                    if store is not None:
-                        store.append(record, run)
-                    records[record.key] = record
-                    if keep_runs:
-                        runs[record.key] = run
-                    outcome.computed += 1
-                if bar is not None:
-                    bar.update(len(items))
-        except BaseException:
-            for future in futures:
-                future.cancel()
-            raise
+            _execute(jobs, handle, executor, pool)
+            finished = True
         finally:
             if store is not None:
                 store.close()
-            if own_executor and executor is not None:
-                executor.shutdown(wait=True, cancel_futures=True)
+            if pool is not None:
+                pool.close(kill=not finished)
             if bar is not None:
                 bar.close()
     outcome.records = sort_records(records.values())
@@ -528,14 +673,66 @@ def sweep_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
     return parser
 
 
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM, taken like Ctrl-C by ``stmpc sweep`` (same clean stop, exit code 143)."""
+
+    signum = signal.SIGTERM
+
+
+def _raise_terminated(signum: int, frame: object) -> None:
+    raise _Terminated
+
+
+@contextlib.contextmanager
+def _sigterm_as_interrupt() -> Iterator[None]:
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGTERM, _raise_terminated)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _kept_runs(out: Path | None, keys: set[RunKey]) -> int:
+    """How many runs of ``keys`` the results files at ``out`` hold (quietly)."""
+    if out is None or not keys:
+        return 0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            return sum(key in keys for key in ResultsStore(out).records())
+        except (StmpcError, OSError):
+            return 0
+
+
 def sweep_main(argv: Sequence[str] | None = None, *,
                args: argparse.Namespace | None = None) -> int:
-    """``stmpc sweep``: run the sweep, print the per-cell summary; exit code 0, or 1 when
-    some run failed (its traceback on stderr)."""
-    from stmpc.experiments.scenario_file import load_scenario
-
+    """``stmpc sweep``: run the sweep, print the per-cell summary; exit code 0, 1 when some
+    run failed (its traceback on stderr), 130 on Ctrl-C and 143 on SIGTERM (the finished runs
+    are kept; one line on stderr says how many)."""
     if args is None:
         args = sweep_parser().parse_args(argv)
+    keys: set[RunKey] = set()
+    try:
+        with _sigterm_as_interrupt():
+            return _sweep_command(args, keys)
+    except KeyboardInterrupt as exc:
+        signum = int(getattr(exc, "signum", signal.SIGINT))
+        if args.out is None:
+            print("interrupted; no results path (--out) was given, so no runs were kept",
+                  file=sys.stderr)
+        else:
+            print(f"interrupted; {_kept_runs(args.out, keys)} runs kept, resume with the same "
+                  "command", file=sys.stderr)
+        return 128 + signum
+
+
+def _sweep_command(args: argparse.Namespace, keys: set[RunKey]) -> int:
+    """The body of :func:`sweep_main`; fills ``keys`` with the sweep's run keys first."""
+    from stmpc.experiments.scenario_file import load_scenario
+
     scenario = load_scenario(args.scenario)
     c, s = scenario.controller, scenario.simulation
     robust = {"on": (True,), "off": (False,), "both": (True, False),
@@ -545,6 +742,9 @@ def sweep_main(argv: Sequence[str] | None = None, *,
     sweep = Sweep.grid(args.K or [c.K], args.T_max or [c.T_max], range(first, first + runs),
                        modes=args.mode, robust_first_step=robust,
                        disturbances=args.disturbance or [s.disturbance])
+    chash = config_hash(scenario)
+    keys.update(run_key(scenario.name, chash, cell, seed)
+                for cell in sweep.cells for seed in sweep.seeds)
     outcome = run_sweep(scenario, sweep, results=args.out, workers=args.workers,
                         progress=args.progress, cache_dir=args.cache_dir)
     summary = summarize_cells(outcome.records)
