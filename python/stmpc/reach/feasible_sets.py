@@ -255,7 +255,7 @@ def _read_cache(path: Path, model_hash: str, *, warn: bool = True) -> FeasibleSe
     ``model_hash`` (then a ``RuntimeWarning`` names the file and the reason, if ``warn``)."""
     try:
         raw = path.read_bytes()
-    except FileNotFoundError:
+    except (FileNotFoundError, NotADirectoryError):
         return None
     except OSError as exc:
         reason = f"cannot be read ({exc})"
