@@ -3,6 +3,10 @@ message and position (DESIGN.md §1, §3.2)."""
 
 from __future__ import annotations
 
+import copy
+import math
+import pickle
+
 import numpy as np
 import pytest
 from spec_random import random_task
@@ -21,8 +25,10 @@ from stmpc.spec.ast import (
     Until,
     UntilPrime,
 )
-from stmpc.spec.parser import parse_state_formula, parse_task
+from stmpc.spec.normal_form import normalize
+from stmpc.spec.parser import MAX_DEPTH, MAX_NESTING, MAX_TIME, parse_state_formula, parse_task
 from stmpc.spec.printing import format_task, without_text
+from stmpc.spec.regions import region_of
 
 NAMES = ("z", "vz")
 DRONE = "F[0,8] (z in [12,14]) & G[0,8] (z in [5,15]) & (z in [13,23]) U'[12,20] (z in [11,15])"
@@ -319,6 +325,113 @@ def test_non_string_input_is_rejected():
 def test_state_names_give_the_coefficient_order():
     task = parse_task("G[0,1] 2*a - c >= 1", ("c", "b", "a"))
     assert without_text(task.parts[0].body) == Predicate((-1.0, 0.0, 2.0), 1.0)
+
+
+# --------------------------------------------------------------------------- regressions (fuzzing)
+@pytest.mark.parametrize(
+    ("prefix", "body", "suffix", "unit"),
+    [
+        ("(", "z >= 1", ")", 1),  # 10,000 nested parentheses around a formula
+        ("(", "z", ")", 1),  # ... around an expression
+        ("!", "z >= 1", "", 1),
+        ("not ", "z >= 1", "", 4),
+        ("-", "z >= 1", "", 1),
+    ],
+)
+def test_ten_thousand_nested_levels_are_a_spec_error_not_a_recursion_error(prefix, body, suffix,
+                                                                          unit):
+    text = "G[0,1] " + prefix * 10_000 + body + (suffix * 10_000 + " >= 1" if body == "z"
+                                                   else suffix * 10_000)
+    with pytest.raises(SpecError, match="nested too deeply") as info:
+        parse_task(text, NAMES)
+    assert info.value.position == len("G[0,1] ") + MAX_NESTING * unit
+
+
+def test_long_power_tower_is_a_spec_error_not_a_recursion_error():
+    text = "G[0,1] z >= " + "2^" * 10_000 + "1"
+    with pytest.raises(SpecError, match="nested too deeply") as info:
+        parse_task(text, NAMES)
+    assert info.value.position == text.index("^") + 2 * MAX_NESTING
+
+
+def test_nesting_at_the_limits_parses_and_every_consumer_walks_it():
+    text = "G[0,1] " + "(" * MAX_NESTING + "z >= 1" + ")" * MAX_NESTING
+    assert without_text(parse_task(text, NAMES).parts[0].body) == P(1, 0, 1)
+    deep_not = "G[0,1] " + "!" * MAX_DEPTH + "z >= 1"
+    chain = "G[0,1] (" + " & ".join(["z >= 1"] * (MAX_DEPTH + 1)) + ")"
+    for text in (deep_not, chain):
+        task = parse_task(text, NAMES)
+        normalize(task, 2).witness_region  # noqa: B018
+        region_of(task.parts[0].body, 2)
+        copy.deepcopy(task)
+        pickle.loads(pickle.dumps(task))
+        hash(task)
+        repr(task)
+        assert without_text(parse_task(format_task(task, NAMES), NAMES)) == without_text(task)
+
+
+@pytest.mark.parametrize(
+    ("text", "marker", "nth"),
+    [  # the outermost "!" of 101; the 101st "&" of a chain of 102; the 100th "&" between ranges
+        ("G[0,1] " + "!" * (MAX_DEPTH + 1) + "z >= 1", "!", 0),
+        ("G[0,1] (" + " & ".join(["z >= 1"] * (MAX_DEPTH + 2)) + ")", "&", MAX_DEPTH),
+        ("G[0,1] (" + " | ".join(["z >= 1"] * (MAX_DEPTH + 2)) + ")", "|", MAX_DEPTH),
+        ("G[0,1] (" + " & ".join(["z in [0, 1]"] * (MAX_DEPTH + 1)) + ")", "&", MAX_DEPTH - 1),
+    ],
+    ids=["not", "and", "or", "ranges"],
+)
+def test_state_formula_deeper_than_the_limit_is_rejected_where_it_passes_it(text, marker, nth):
+    """Past MAX_DEPTH connectives, region_of, repr, pickle and deepcopy would recurse too far."""
+    with pytest.raises(SpecError, match="nested too deeply: more than 100 connectives") as info:
+        parse_task(text, NAMES)
+    assert info.value.position == at(text, marker, nth)
+
+
+def test_time_bound_with_thousands_of_digits_is_a_spec_error_not_a_value_error():
+    text = "F[0," + "9" * 5000 + "] z >= 1"
+    with pytest.raises(SpecError, match="is too large") as info:
+        parse_task(text, NAMES)
+    assert info.value.position == 4
+    assert len(str(info.value)) < 2 * len(text) + 200
+
+
+def test_time_bounds_up_to_max_time_are_accepted_and_beyond_rejected():
+    assert parse_task(f"F[0,{MAX_TIME}] z >= 1", NAMES).end == MAX_TIME
+    assert parse_task("F[0," + "0" * 5000 + "3] z >= 1", NAMES).end == 3
+    with pytest.raises(SpecError, match=f"time bound {MAX_TIME + 1} is too large"):
+        parse_task(f"F[0,{MAX_TIME + 1}] z >= 1", NAMES)
+
+
+@pytest.mark.parametrize(
+    ("horizon", "shown"),
+    [(math.nan, "nan"), (math.inf, "inf"), ("5", "'5'"), ([5], "[5]"), (True, "True"),
+     (-(10**5000), "-an integer of about 5000 digits")],
+    ids=["nan", "inf", "string", "list", "bool", "huge-int"],
+)
+def test_horizon_of_the_wrong_type_is_a_spec_error_not_a_value_error(horizon, shown):
+    with pytest.raises(SpecError) as info:
+        parse_task("G[0,1] true", NAMES, horizon)
+    assert info.value.reason == f"the horizon must be a non-negative integer, got {shown}"
+
+
+def test_integral_float_horizon_is_still_accepted():
+    assert parse_task("F[0,20] z >= 1", NAMES, horizon=20.0).end == 20
+
+
+@pytest.mark.parametrize("names", [5, None, 2.5])
+def test_state_names_that_are_not_a_sequence_are_a_spec_error_not_a_type_error(names):
+    with pytest.raises(SpecError, match="state names must be a sequence of names"):
+        parse_task("G[0,1] true", names)
+
+
+@pytest.mark.parametrize("digit", ["\u0663", "\uff11", "\u09e7"])
+def test_non_ascii_digits_are_not_numbers(digit):
+    text = f"F[0,{digit}] z >= 1"
+    with pytest.raises(SpecError, match="unexpected character") as info:
+        parse_task(text, NAMES)
+    assert info.value.position == 4
+    with pytest.raises(SpecError, match="unexpected character"):
+        parse_state_formula(f"z >= {digit}", NAMES)
 
 
 # --------------------------------------------------------------------------- fuzzing

@@ -26,16 +26,26 @@ Everything else is rejected with a :class:`~stmpc.errors.SpecError` carrying the
 character position: strict ``<``/``>`` and ``==`` (predicates are closed, DESIGN.md §3.2),
 non-linear terms, unknown state names, nested temporal operators (pointing at the inner one),
 negated or disjoined temporal formulae, state formulae without a temporal operator at task
-level, bad intervals, bounds past the horizon, non-finite numbers, unbalanced parentheses.
+level, bad intervals, bounds past the horizon or past :data:`MAX_TIME`, non-finite numbers,
+unbalanced parentheses, and text nested too deeply.
+
+Limits. Parsing is linear in the length of the text. Nesting is bounded so that neither the
+parser nor the code that walks the formula afterwards (regions, printing, hashing, pickling)
+can exhaust Python's recursion limit: at most :data:`MAX_NESTING` levels of parentheses,
+negations, signs and powers inside one another in the text, and at most :data:`MAX_DEPTH`
+connectives (``!``, ``&``, ``|``) inside one another in a state formula (a chain
+``a & b & c`` is two deep, as ``&`` is binary). Deeper text is a :class:`SpecError` "nested too
+deeply" at the token where the limit is passed. Numbers are ASCII digits.
 """
 
 from __future__ import annotations
 
 import math
+import numbers
 import re
-from collections.abc import Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
-from typing import NoReturn
+from typing import NoReturn, TypeVar
 
 from stmpc.errors import SpecError
 from stmpc.spec.ast import (
@@ -60,9 +70,16 @@ from stmpc.spec.builder import (
     predicate,
 )
 
+#: The largest time bound (and horizon) accepted: a million instants.
+MAX_TIME = 1_000_000
+#: Deepest nesting of parentheses, negations, signs and powers in the text.
+MAX_NESTING = 120
+#: Deepest nesting of connectives (``!``, ``&``, ``|``) in a parsed state formula.
+MAX_DEPTH = 100
+
 _TOKEN = re.compile(
     r"""(?P<space>\s+)
-      | (?P<number>(?:\d+\.\d*|\.\d+|\d+)(?:[eE][+-]?\d+)?)
+      | (?P<number>(?:[0-9]+\.[0-9]*|\.[0-9]+|[0-9]+)(?:[eE][+-]?[0-9]+)?)
       | (?P<name>[A-Za-z_][A-Za-z0-9_]*'?)
       | (?P<op><=|>=|==|!=|\*\*|&&|\|\||[-+*/^()\[\],!~&|<>=])""",
     re.VERBOSE,
@@ -70,6 +87,7 @@ _TOKEN = re.compile(
 _OR, _AND, _NOT = ("|", "||", "or"), ("&", "&&", "and"), ("!", "~", "not")
 _UNARY_TEMPORAL = {"F": Eventually, "eventually": Eventually, "G": Always, "always": Always}
 _BINARY_TEMPORAL = {"U": Until, "until": Until, "U'": UntilPrime}
+_T = TypeVar("_T")
 _CONTINUES_EXPR = {"+", "-", "*", "/", "^", "**", "<=", ">=", "<", ">", "==", "!=", "=", "in"}
 
 
@@ -88,12 +106,14 @@ class _Token:
 class _Node:
     """A parsed piece: a state formula, or (``temporal`` set) a tuple of temporal formulae.
 
-    ``start`` is where it begins; ``temporal`` the position of its first temporal operator.
+    ``start`` is where it begins; ``temporal`` the position of its first temporal operator;
+    ``depth`` the nesting of connectives in a state formula (0 for a predicate or ``true``).
     """
 
     value: StateFormula | tuple[TemporalFormula, ...]
     start: int
     temporal: int | None = None
+    depth: int = 0
 
 
 def _tokenize(text: str) -> list[_Token]:
@@ -113,20 +133,37 @@ def _tokenize(text: str) -> list[_Token]:
     return tokens
 
 
+def _matches(tokens: list[_Token]) -> dict[int, int]:
+    """``{index of "(": index of its ")"}`` for every closed parenthesis, in one pass."""
+    pairs, stack = {}, []
+    for k, tok in enumerate(tokens):
+        if tok.kind == "op" and tok.text == "(":
+            stack.append(k)
+        elif tok.kind == "op" and tok.text == ")" and stack:
+            pairs[stack.pop()] = k
+    return pairs
+
+
 class _Parser:
     """Recursive descent over the token list; one method per grammar rule."""
 
     def __init__(self, text: str, state_names: Sequence[str], horizon: int | None):
         if not isinstance(text, str):
             raise SpecError(f"expected the task as a string, got {type(text).__name__}")
+        if not isinstance(state_names, (str, Iterable)):
+            raise SpecError(
+                f"state names must be a sequence of names, got {type(state_names).__name__}"
+            )
         self.text = text
         self.names = check_state_names(state_names)
         self.horizon = horizon
         self.tokens = _tokenize(text)
+        self.closing = _matches(self.tokens)
         self.i = 0
         self.prev_end = 0
         self.state_only = False  # parsing a state formula: no temporal operator at all
         self.body_depth = 0  # > 0 while parsing the operand of a temporal operator
+        self.nesting = 0  # parentheses, negations, signs and powers currently open
 
     # ----------------------------------------------------------------- helpers
     def fail(self, reason: str, pos: int) -> NoReturn:
@@ -156,16 +193,29 @@ class _Parser:
 
     def matching(self, open_index: int) -> int:
         """Index of the ``)`` closing the ``(`` at ``open_index``; fails at the ``(`` if none."""
-        depth = 0
-        for k in range(open_index, len(self.tokens)):
-            tok = self.tokens[k]
-            if tok.kind == "op" and tok.text == "(":
-                depth += 1
-            elif tok.kind == "op" and tok.text == ")":
-                depth -= 1
-                if depth == 0:
-                    return k
-        self.fail("unbalanced parentheses: this '(' is never closed", self.tokens[open_index].pos)
+        close = self.closing.get(open_index)
+        if close is None:
+            self.fail("unbalanced parentheses: this '(' is never closed",
+                      self.tokens[open_index].pos)
+        return close
+
+    def nested_call(self, rule: Callable[[], _T], pos: int) -> _T:
+        """``rule()`` one nesting level deeper; fails at ``pos`` past :data:`MAX_NESTING`."""
+        if self.nesting >= MAX_NESTING:
+            self.fail(f"nested too deeply: more than {MAX_NESTING} levels of parentheses, "
+                      "negations, signs or powers", pos)
+        self.nesting += 1
+        try:
+            return rule()
+        finally:
+            self.nesting -= 1
+
+    def deeper(self, depth: int, pos: int) -> int:
+        """``depth + 1`` for a connective at ``pos``; fails past :data:`MAX_DEPTH`."""
+        if depth >= MAX_DEPTH:
+            self.fail(f"nested too deeply: more than {MAX_DEPTH} connectives (!, &, |) inside "
+                      "one another (a chain a & b & c counts one per operator)", pos)
+        return depth + 1
 
     def finish(self) -> None:
         tok = self.tok
@@ -200,9 +250,11 @@ class _Parser:
     # ----------------------------------------------------------------- formulae
     def formula(self) -> _Node:
         nodes, ops = [self.conj()], []
+        depth = nodes[0].depth
         while self.at(*_OR):
             ops.append(self.advance().pos)
             nodes.append(self.conj())
+            depth = self.deeper(max(depth, nodes[-1].depth), ops[-1])  # fail early
         if len(nodes) == 1:
             return nodes[0]
         for k, node in enumerate(nodes):
@@ -215,20 +267,23 @@ class _Parser:
         value = nodes[0].value
         for node in nodes[1:]:
             value = Or((value, node.value))
-        return _Node(value, nodes[0].start)
+        return _Node(value, nodes[0].start, depth=depth)
 
     def conj(self) -> _Node:
         nodes = [self.until()]
+        depth = nodes[0].depth
         while self.at(*_AND):
-            self.advance()
+            pos = self.advance().pos
             nodes.append(self.until())
+            if all(node.temporal is None for node in nodes[-2:]):  # a chain of state formulae
+                depth = self.deeper(max(depth, nodes[-1].depth), pos)  # fail early
         if len(nodes) == 1:
             return nodes[0]
         if all(node.temporal is None for node in nodes):
             value = nodes[0].value
             for node in nodes[1:]:
                 value = And((value, node.value))
-            return _Node(value, nodes[0].start)
+            return _Node(value, nodes[0].start, depth=depth)
         for node in nodes:
             if node.temporal is None:
                 self.fail(
@@ -274,10 +329,10 @@ class _Parser:
         tok = self.tok
         if self.at(*_NOT):
             self.advance()
-            operand = self.unary()
+            operand = self.nested_call(self.unary, tok.pos)
             if operand.temporal is not None:
                 self.fail("outside the fragment: a temporal formula cannot be negated", tok.pos)
-            return _Node(Not(operand.value), tok.pos)
+            return _Node(Not(operand.value), tok.pos, depth=self.deeper(operand.depth, tok.pos))
         if self.at(*_UNARY_TEMPORAL):
             self.temporal_operator()
             interval = self.interval(tok)
@@ -290,21 +345,29 @@ class _Parser:
         if self.at("("):
             after = self.tokens[self.matching(self.i) + 1]
             if after.kind in ("op", "name") and after.text in _CONTINUES_EXPR:
-                return _Node(self.predicate(), tok.pos)  # "(z - 1) <= 3"
+                return self.predicate_node()  # "(z - 1) <= 3"
             self.advance()
-            inner = self.formula()
+            inner = self.nested_call(self.formula, tok.pos)
             if not self.at(")"):
                 self.fail(f"unexpected {self.describe(self.tok)} inside parentheses", self.tok.pos)
             self.advance()
-            return _Node(inner.value, tok.pos, inner.temporal)
+            return _Node(inner.value, tok.pos, inner.temporal, inner.depth)
         if self.at("true", "false"):
             self.advance()
-            return _Node(TRUE if tok.text == "true" else Not(TRUE), tok.pos)
+            if tok.text == "true":
+                return _Node(TRUE, tok.pos)
+            return _Node(Not(TRUE), tok.pos, depth=1)
         if self.at(")"):
             self.fail("unbalanced parentheses: this ')' has no matching '('", tok.pos)
         if tok.kind in ("number", "name") or self.at("-", "+"):
-            return _Node(self.predicate(), tok.pos)
+            return self.predicate_node()
         self.fail(f"expected a formula, got {self.describe(tok)}", tok.pos)
+
+    def predicate_node(self) -> _Node:
+        """A predicate (depth 0) or a range ``e in [lo, hi]`` (a conjunction, depth 1)."""
+        start = self.tok.pos
+        value = self.predicate()
+        return _Node(value, start, depth=int(isinstance(value, And)))
 
     def interval(self, op: _Token) -> Interval:
         opening = self.expect("[", f"(the time interval of {op.text})")
@@ -326,8 +389,11 @@ class _Parser:
         if tok.kind != "number" or not tok.text.isdigit():
             self.fail(f"a time bound must be a non-negative integer, got {self.describe(tok)}",
                       tok.pos)
+        digits = tok.text.lstrip("0") or "0"
+        if len(digits) > len(str(MAX_TIME)) or int(digits) > MAX_TIME:
+            self.fail(f"time bound {_shorten(digits)} is too large (at most {MAX_TIME})", tok.pos)
         self.advance()
-        return int(tok.text)
+        return int(digits)
 
     # ----------------------------------------------------------------- predicates
     def predicate(self) -> StateFormula:
@@ -404,13 +470,13 @@ class _Parser:
 
     def factor(self) -> LinearExpr:
         if self.at("-", "+"):
-            sign = self.advance().text
-            value = self.factor()
-            return -value if sign == "-" else value
+            sign = self.advance()
+            value = self.nested_call(self.factor, sign.pos)
+            return -value if sign.text == "-" else value
         base = self.atom()
         if self.at("^", "**"):
             op = self.advance()
-            exponent = self.factor()
+            exponent = self.nested_call(self.factor, op.pos)
             if not base.is_constant or not exponent.is_constant:
                 self.fail("non-linear term: a power of a state", op.pos)
             try:
@@ -445,7 +511,7 @@ class _Parser:
         if self.at("("):
             close = self.matching(self.i)
             self.advance()
-            value = self.expr()
+            value = self.nested_call(self.expr, tok.pos)
             if self.i != close:
                 self.fail(f"expected ')' to close the expression, got {self.describe(self.tok)}",
                           self.tok.pos)
@@ -463,9 +529,31 @@ def parse_task(text: str, state_names: Sequence[str], horizon: int | None = None
     a time bound past ``T`` is an error. Raises :class:`~stmpc.errors.SpecError` with the
     position of the problem. The result's ``text`` is ``text``.
     """
-    if horizon is not None and (int(horizon) != horizon or horizon < 0):
-        raise SpecError(f"the horizon must be a non-negative integer, got {horizon!r}")
+    if horizon is not None and not _is_count(horizon):
+        raise SpecError(f"the horizon must be a non-negative integer, got {_shown(horizon)}")
     return _Parser(text, state_names, horizon).task()
+
+
+def _shorten(text: str, limit: int = 24) -> str:
+    """``text``, or its start and its length when longer than ``limit`` characters."""
+    return text if len(text) <= limit else f"{text[: limit // 2]}... ({len(text)} characters)"
+
+
+def _shown(value: object) -> str:
+    """A short ``repr`` (an integer of thousands of digits is not converted to text)."""
+    if isinstance(value, int) and value.bit_length() > 64:
+        sign = "-" if value < 0 else ""
+        return f"{sign}an integer of about {int(value.bit_length() * math.log10(2))} digits"
+    return _shorten(repr(value))
+
+
+def _is_count(value: object) -> bool:
+    """Whether ``value`` is a non-negative integer (an ``int``, or a float with no fraction)."""
+    if isinstance(value, bool) or not isinstance(value, (numbers.Integral, numbers.Real)):
+        return False
+    if isinstance(value, numbers.Integral):
+        return value >= 0
+    return math.isfinite(value) and float(value).is_integer() and value >= 0
 
 
 def parse_state_formula(text: str, state_names: Sequence[str]) -> StateFormula:
@@ -473,4 +561,4 @@ def parse_state_formula(text: str, state_names: Sequence[str]) -> StateFormula:
     return _Parser(text, state_names, None).state_formula()
 
 
-__all__ = ["parse_state_formula", "parse_task"]
+__all__ = ["MAX_DEPTH", "MAX_NESTING", "MAX_TIME", "parse_state_formula", "parse_task"]
