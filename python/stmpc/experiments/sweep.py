@@ -408,7 +408,7 @@ def _execute(jobs: list[_Job], handle: Handler, executor: Executor | None,
                 isinstance(exc, BrokenExecutor) for _, exc in lost):
             warnings.warn(f"a sweep worker process died ({lost[0][1]}); replacing the pool and "
                           f"running its {len(lost)} unfinished job(s) again", RuntimeWarning,
-                          stacklevel=3)
+                          stacklevel=4)
             pool.replace()
             remaining = [job for job, _ in lost]
             continue
@@ -455,6 +455,34 @@ def run_sweep(scenario: Scenario, sweep: Sweep, *, results: str | Path | None = 
     keys = {run_key(scenario.name, chash, cell, s): (cell, s)
             for cell in sweep.cells for s in sweep.seeds}
     store = ResultsStore(results) if results is not None else None
+    if store is not None:
+        store.open()  # the one writer from now on, so what is read next stays true
+    try:
+        outcome, records, runs = _simulate(scenario, chash, keys, store, executor=executor,
+                                           workers=workers, progress=progress,
+                                           keep_runs=keep_runs, cache_dir=cache_dir,
+                                           backend=backend, chunk_size=chunk_size)
+    finally:
+        if store is not None:
+            store.close()
+    outcome.records = sort_records(records.values())
+    outcome.runs = runs
+    outcome.failures.sort(key=lambda f: f.key)
+    outcome.wall_time = time.perf_counter() - start
+    if progress or (progress is None and len(keys) > outcome.resumed and sys.stderr.isatty()):
+        print(f"sweep: {outcome.computed} runs simulated, {outcome.resumed} resumed, "
+              f"{len(outcome.failures)} failed, in {outcome.wall_time:.2f} s "
+              f"({outcome.cpu_time:.2f} s CPU in the workers)", file=sys.stderr)
+    return outcome
+
+
+def _simulate(scenario: Scenario, chash: str, keys: Mapping[RunKey, tuple[Cell, int]],
+              store: ResultsStore | None, *, executor: Executor | None, workers: int | None,
+              progress: bool | None, keep_runs: bool, cache_dir: str | Path | None,
+              backend: str, chunk_size: int | None
+              ) -> tuple[SweepOutcome, dict[RunKey, RunRecord], dict[RunKey, dict]]:
+    """The body of :func:`run_sweep` once its results store is open: resume, then simulate
+    the pending runs, writing each as it arrives."""
     done: dict[RunKey, RunRecord] = {}
     if store is not None:
         done = {k: r for k, r in store.records().items() if k in keys}
@@ -502,26 +530,14 @@ def run_sweep(scenario: Scenario, sweep: Sweep, *, results: str | Path | None = 
 
         finished = False
         try:
-            if store is not None:
-                store.open()
             _execute(jobs, handle, executor, pool)
             finished = True
         finally:
-            if store is not None:
-                store.close()
             if pool is not None:
                 pool.close(kill=not finished)
             if bar is not None:
                 bar.close()
-    outcome.records = sort_records(records.values())
-    outcome.runs = runs
-    outcome.failures.sort(key=lambda f: f.key)
-    outcome.wall_time = time.perf_counter() - start
-    if progress or (progress is None and n_pending and sys.stderr.isatty()):
-        print(f"sweep: {outcome.computed} runs simulated, {outcome.resumed} resumed, "
-              f"{len(outcome.failures)} failed, in {outcome.wall_time:.2f} s "
-              f"({outcome.cpu_time:.2f} s CPU in the workers)", file=sys.stderr)
-    return outcome
+    return outcome, records, runs
 
 
 def _progress_bar(total: int, resumed: int, progress: bool | None):
