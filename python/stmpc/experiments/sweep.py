@@ -380,13 +380,13 @@ def _execute(jobs: list[_Job], handle: Handler, executor: Executor | None,
         current = pool.executor if pool is not None else executor
         pending: dict[Future, _Job] = {}
         lost: list[tuple[_Job, BaseException]] = []
-        with _sigint_held():
-            for job in remaining:
-                try:
-                    pending[current.submit(_run_job, job)] = job
-                except Exception as exc:  # noqa: BLE001 - a broken pool refuses new work
-                    lost.append((job, exc))
         try:
+            with _sigint_held():
+                for job in remaining:
+                    try:
+                        pending[current.submit(_run_job, job)] = job
+                    except Exception as exc:  # noqa: BLE001 - a broken pool refuses new work
+                        lost.append((job, exc))
             for future in as_completed(list(pending)):
                 job = pending.pop(future)
                 try:
