@@ -41,10 +41,16 @@ task, the cost and the controller settings; see README.md for the format."""
 _EPILOG = """\
 examples:
   stmpc check scenarios/drone.toml
-  stmpc plan scenarios/drone.toml
   stmpc plan scenarios/drone.toml --K 0.3 --json
+  stmpc run scenarios/drone.toml --K 0.05 --runs 20 --out results/drone.json
+  stmpc plot results/drone.json --out results/drone.png
+  stmpc sweep scenarios/drone.toml --K 0.001,0.05,0.3 --T-max 5,10 --out results/sweep
 
-exit codes: 0 success, 1 Problem 1 infeasible, 2 usage or scenario error"""
+'stmpc COMMAND --help' describes each command. Section numbers (DESIGN.md §3.7, ...) refer to
+docs/DESIGN.md in the source tree.
+
+exit codes: 0 success, 1 Problem 1 infeasible (plan) or a run that missed its task (run),
+2 usage or scenario error"""
 
 
 # --------------------------------------------------------------------------- entry point
