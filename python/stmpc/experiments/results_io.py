@@ -254,8 +254,9 @@ class ResultsStore:
         if size > end:
             self.ignored_lines += 1
             self._reported_tails.add((path, size))
-            _warn(f"{path} ends in a half-written line ({size - end} bytes, left by an "
-                  "interrupted write); it is ignored and cut off before the next append")
+            _warn(f"{path} ends in a half-written line ({size - end} bytes: a write that "
+                  "was interrupted or is in progress); it is ignored, and cut off before the "
+                  "next append")
 
     def _check_header(self, lines: list[bytes]) -> None:
         header = next(csv.reader([lines[0].decode("utf-8", "replace")]), [])
@@ -388,6 +389,8 @@ class ResultsStore:
                         "sweep with the same results path?); wait for it to end or use "
                         "another results path") from None
                 time.sleep(0.05)
+            except OSError:  # a filesystem without locks (some network mounts): unchecked
+                return
 
     def _check_schema(self) -> None:
         """Refuse to append to files of another schema (the CSV header, the first JSON line)."""
