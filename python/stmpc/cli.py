@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from stmpc import __version__
+from stmpc import __version__, argtypes
 from stmpc.errors import StmpcError
 from stmpc.geometry.polytope import HPolytope
 
@@ -184,14 +184,14 @@ def _add_plan_parser(subparsers: Any) -> None:
         "2 usage or scenario error",
     )
     parser.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="scenario file")
-    parser.add_argument("--K", type=_nonnegative, default=None,
+    parser.add_argument("--K", type=argtypes.nonnegative, default=None,
                         help="robustness threshold (default: controller.K of the scenario)")
-    parser.add_argument("--t", type=_nonnegative_int, default=0,
+    parser.add_argument("--t", type=argtypes.nonnegative_int, default=0,
                         help="instant to plan at, 0 <= t < T (default 0)")
     parser.add_argument("--solver", choices=("auto", "bnb", "scip"), default=None,
                         help="auto (default from the scenario), bnb (structured branch and "
                              "bound, quadratic costs) or scip (mixed-integer program)")
-    parser.add_argument("--time-limit", type=_positive, default=None, metavar="S",
+    parser.add_argument("--time-limit", type=argtypes.positive, default=None, metavar="S",
                         help="solver time limit in seconds (default: controller.time_limit)")
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
     parser.set_defaults(handler=_cmd_plan)
@@ -310,13 +310,13 @@ def _add_run_parser(subparsers: Any) -> None:
         "error",
     )
     parser.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="scenario file")
-    parser.add_argument("--K", type=_nonnegative, default=None,
+    parser.add_argument("--K", type=argtypes.nonnegative, default=None,
                         help="robustness threshold (default: controller.K of the scenario)")
-    parser.add_argument("--tmax", type=_positive_int, default=None, metavar="T_MAX",
+    parser.add_argument("--tmax", type=argtypes.positive_int, default=None, metavar="T_MAX",
                         help="largest trigger interval (default: controller.T_max)")
-    parser.add_argument("--runs", type=_positive_int, default=None, metavar="N",
+    parser.add_argument("--runs", type=argtypes.positive_int, default=None, metavar="N",
                         help="number of runs (default: simulation.runs)")
-    parser.add_argument("--seed", type=_nonnegative_int, default=None, metavar="S",
+    parser.add_argument("--seed", type=argtypes.nonnegative_int, default=None, metavar="S",
                         help="seed of the first run; run r uses S + r (default: simulation.seed)")
     parser.add_argument("--disturbance", choices=("uniform", "vertex", "zero"), default=None,
                         help="disturbance model (default: simulation.disturbance)")
@@ -334,13 +334,14 @@ def _add_run_parser(subparsers: Any) -> None:
                         help="set backend for beliefs and checks (default python)")
     off = parser.add_argument_group("off-model plant (DESIGN.md §3.4: the controller must "
                                     "detect it and recover)")
-    off.add_argument("--disturbance-scale", type=_nonnegative, default=1.0, metavar="S",
+    off.add_argument("--disturbance-scale", type=argtypes.nonnegative, default=1.0,
+                     metavar="S",
                      help="multiply every disturbance by S (S > 1 leaves W; default 1)")
-    off.add_argument("--bias", type=_vector, default=None, metavar="B1,B2,...",
+    off.add_argument("--bias", type=argtypes.finite_vector, default=None, metavar="B1,B2,...",
                      help="constant vector added to every disturbance (one entry per state)")
-    off.add_argument("--drop-measurement", type=_nonnegative_int, action="append", default=[],
-                     metavar="T", help="the measurement of a trigger at instant T is lost "
-                                       "(repeatable)")
+    off.add_argument("--drop-measurement", type=argtypes.nonnegative_int, action="append",
+                     default=[], metavar="T",
+                     help="the measurement of a trigger at instant T is lost (repeatable)")
     parser.add_argument("--cache-dir", type=Path, default=None, metavar="DIR",
                         help="feasible-set cache folder (default $STMPC_CACHE_DIR or "
                              "~/.cache/stmpc)")
@@ -446,7 +447,8 @@ def _add_plot_parser(subparsers: Any) -> None:
                         help="results file written by stmpc run --out")
     parser.add_argument("--out", type=Path, required=True, metavar="FIG.png",
                         help="figure file to write (format from the extension)")
-    parser.add_argument("--runs", type=_nonnegative_int, nargs="+", default=None, metavar="R",
+    parser.add_argument("--runs", type=argtypes.nonnegative_int, nargs="+", default=None,
+                        metavar="R",
                         help="indices of the runs to draw (default: the first 5)")
     parser.add_argument("--title", default=None, help="figure title")
     parser.set_defaults(handler=_cmd_plot)
@@ -562,51 +564,3 @@ def _json_value(value: Any) -> Any:
     if isinstance(value, (float, np.floating)):
         return float(value) if math.isfinite(value) else None
     return value
-
-
-def _nonnegative(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not math.isfinite(value) or value < 0:
-        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {text!r}")
-    return value
-
-
-def _positive(text: str) -> float:
-    value = _nonnegative(text)
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}")
-    return value
-
-
-def _nonnegative_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}")
-    return value
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {value}")
-    return value
-
-
-def _vector(text: str) -> list[float]:
-    try:
-        values = [float(v) for v in text.split(",")]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") \
-            from None
-    if not all(math.isfinite(v) for v in values):
-        raise argparse.ArgumentTypeError(f"expected finite numbers, got {text!r}")
-    return values

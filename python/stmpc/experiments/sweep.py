@@ -80,6 +80,7 @@ from typing import Any
 
 import numpy as np
 
+from stmpc import argtypes
 from stmpc.errors import StmpcError
 from stmpc.experiments.results_io import (
     ResultsStore,
@@ -606,47 +607,8 @@ def format_summary_table(summary: Sequence[Mapping[str, Any]]) -> str:
 
 
 # --------------------------------------------------------------------------- command line
-def _floats(text: str) -> list[float]:
-    try:
-        values = [float(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") \
-            from None
-    if not values or any(not math.isfinite(v) or v < 0 for v in values):
-        raise argparse.ArgumentTypeError(f"expected finite numbers >= 0, got {text!r}")
-    return values
-
-
-def _ints(text: str) -> list[int]:
-    try:
-        values = [int(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected comma-separated integers, got {text!r}") \
-            from None
-    if not values or any(v < 1 for v in values):
-        raise argparse.ArgumentTypeError(f"expected integers >= 1, got {text!r}")
-    return values
-
-
-def _choices(allowed: Sequence[str]) -> Callable[[str], list[str]]:
-    def parse(text: str) -> list[str]:
-        values = [v.strip() for v in text.split(",") if v.strip()]
-        bad = [v for v in values if v not in allowed]
-        if not values or bad:
-            raise argparse.ArgumentTypeError(
-                f"expected comma-separated values from {', '.join(allowed)}, got {text!r}")
-        return values
-    return parse
-
-
-def _nonnegative_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}")
-    return value
+_THRESHOLDS = argtypes.comma_list(argtypes.nonnegative, "numbers >= 0")
+_TRIGGER_BOUNDS = argtypes.comma_list(argtypes.positive_int, "whole numbers >= 1")
 
 
 def sweep_parser(parser: argparse.ArgumentParser | None = None) -> argparse.ArgumentParser:
@@ -660,25 +622,27 @@ def sweep_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
                "  stmpc sweep scenarios/drone.toml --mode periodic --robust-first-step off",
     )
     parser.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="scenario file")
-    parser.add_argument("--K", type=_floats, default=None,
+    parser.add_argument("--K", type=_THRESHOLDS, default=None,
                         help="thresholds, comma separated (default: controller.K)")
-    parser.add_argument("--T-max", type=_ints, default=None, dest="T_max",
+    parser.add_argument("--T-max", type=_TRIGGER_BOUNDS, default=None, dest="T_max",
                         help="largest trigger intervals, comma separated (default: "
                              "controller.T_max)")
-    parser.add_argument("--runs", type=_nonnegative_int, default=None,
+    parser.add_argument("--runs", type=argtypes.nonnegative_int, default=None,
                         help="seeds per cell (default: simulation.runs)")
-    parser.add_argument("--seed", type=_nonnegative_int, default=None,
+    parser.add_argument("--seed", type=argtypes.nonnegative_int, default=None,
                         help="first seed; runs use seed, seed+1, ... (default: simulation.seed)")
-    parser.add_argument("--mode", type=_choices(MODES), default=["self_triggered"],
+    parser.add_argument("--mode", type=argtypes.choice_list(MODES), default=["self_triggered"],
                         help="self_triggered, periodic, open_loop (comma separated; T_max "
                              "does not change periodic and open-loop runs)")
-    parser.add_argument("--disturbance", type=_choices(DISTURBANCES), default=None,
+    parser.add_argument("--disturbance", type=argtypes.choice_list(DISTURBANCES), default=None,
                         help="uniform, vertex, zero (comma separated; default: "
                              "simulation.disturbance)")
     parser.add_argument("--robust-first-step", choices=("on", "off", "both"), default=None,
                         help="DESIGN.md §3.7 constraint (default: controller setting)")
     parser.add_argument("--out", type=Path, default=None, metavar="PREFIX",
                         help="results files PREFIX.csv / PREFIX.jsonl (resumed when present)")
+    parser.add_argument("--backend", choices=("python", "julia"), default="python",
+                        help="set backend for beliefs and checks (default python)")
     parser.add_argument("--workers", type=int, default=None,
                         help="worker processes (default: all cores; 1 = this process)")
     parser.add_argument("--cache-dir", type=Path, default=None,
@@ -762,7 +726,8 @@ def _sweep_command(args: argparse.Namespace, keys: set[RunKey]) -> int:
     keys.update(run_key(scenario.name, chash, cell, seed)
                 for cell in sweep.cells for seed in sweep.seeds)
     outcome = run_sweep(scenario, sweep, results=args.out, workers=args.workers,
-                        progress=args.progress, cache_dir=args.cache_dir)
+                        progress=args.progress, cache_dir=args.cache_dir,
+                        backend=getattr(args, "backend", "python"))
     summary = summarize_cells(outcome.records)
     if args.json:
         print(json.dumps({"summary": summary, "computed": outcome.computed,
