@@ -14,6 +14,7 @@ import pytest
 from stmpc.errors import ScenarioError
 from stmpc.experiments.scenario_file import load_scenario, scenario_from_dict, tomllib
 from stmpc.planning.cost import L1InputCost, QuadraticInputCost
+from stmpc.spec.parser import MAX_TIME
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 DRONE_TEXT = (SCENARIOS / "drone.toml").read_text()
@@ -426,3 +427,159 @@ def test_nested_temporal_operator_is_a_task_spec_error():
     error = raises({"task.spec": "F[0,8] (G[0,2] (z in [12,14]))"})
     assert error.key == "task.spec"
     assert "position" in error.reason
+
+
+# --------------------------------------------------------------------------- regressions (fuzzing)
+HUGE = 10**400
+
+
+@pytest.mark.parametrize(
+    ("changes", "key"),
+    [
+        ({"controller.K": HUGE}, "controller.K"),
+        ({"controller.gap": HUGE}, "controller.gap"),
+        ({"system.A": [[HUGE, 0.5], [0.0, 1.0]]}, "system.A[0][0]"),
+        ({"system.x0": [6.0, -HUGE]}, "system.x0[1]"),
+        ({"sets.X.upper": [HUGE, 5.0]}, "sets.X.upper[0]"),
+        ({"task.cost": {"type": "l1", "weights": [HUGE]}}, "task.cost.weights[0]"),
+    ],
+    ids=["K", "gap", "A", "x0", "X", "weights"],
+)
+def test_integer_too_large_for_a_float_is_a_scenario_error_not_an_overflow_error(changes, key):
+    error = raises(changes)
+    assert error.key == key
+    assert error.reason.startswith("must be a finite number, got ")
+    assert error.reason.endswith("integer of about 400 digits, too large for a float")
+
+
+@pytest.mark.parametrize(
+    ("changes", "key", "reason"),
+    [
+        ({"name": 10**5000}, "name", "expected a string, got an integer of about 5000 digits"),
+        ({"simulation.runs": -(10**5000)}, "simulation.runs",
+         "must be >= 1, got a negative integer of about 5000 digits"),
+        ({"controller.solver": "x" * 10_000}, "controller.solver",
+         "unknown solver 'xxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxx... (10002 characters) "
+         "(expected one of auto, bnb, scip)"),
+    ],
+    ids=["name", "runs", "long-string"],
+)
+def test_values_too_long_to_print_are_described_not_converted(changes, key, reason):
+    """An integer of more than 4300 digits cannot even be turned into text (ValueError)."""
+    error = raises(changes)
+    assert (error.key, error.reason) == (key, reason)
+
+
+@pytest.mark.parametrize(
+    ("changes", "key", "reason"),
+    [
+        ({"task.horizon": HUGE}, "task.horizon",
+         f"must be <= {MAX_TIME}, got an integer of about 400 digits"),
+        ({"task.horizon": MAX_TIME + 1}, "task.horizon", f"must be <= {MAX_TIME}, got 1000001"),
+        ({"controller.T_max": 10**9}, "controller.T_max", f"must be <= {MAX_TIME}, got 1000000000"),
+        ({"simulation.runs": 2**63}, "simulation.runs",
+         f"must be <= {2**63 - 1}, got 9223372036854775808"),
+        ({"simulation.seed": HUGE}, "simulation.seed",
+         f"must be <= {2**63 - 1}, got an integer of about 400 digits"),
+        ({"controller.time_limit": 1e300}, "controller.time_limit",
+         "must be <= 1e+20 s (SCIP's largest), got 1e+300"),
+        ({"task.spec": "F[0,1000000000] z >= 1"}, "task.spec",
+         f"time bound 1000000000 is too large (at most {MAX_TIME}) (at position 4)"),
+    ],
+    ids=["horizon-huge", "horizon", "T_max", "runs", "seed", "time_limit", "window"],
+)
+def test_enormous_counts_and_windows_are_rejected(changes, key, reason):
+    error = raises(changes)
+    assert error.key == key
+    assert error.reason.startswith(reason)
+
+
+def test_deeply_nested_list_is_a_scenario_error_not_a_recursion_error():
+    deep: list = [1.0]
+    for _ in range(10_000):
+        deep = [deep]
+    error = raises({"system.x0": deep})
+    assert error.key == "system.x0[0]" and error.reason == "expected a number, got a list"
+    error = raises({"system.A": [[1.0, 0.5], deep]})
+    assert error.key == "system.A[1][0]"
+
+
+@pytest.mark.parametrize(
+    ("tail", "reason"),
+    [
+        ("deep = " + "[" * 5000 + "]" * 5000,
+         "TOML syntax error: arrays or tables nested too deeply"),
+        ("deep = " + "{a = " * 3000 + "1" + "}" * 3000,
+         "TOML syntax error: arrays or tables nested too deeply"),
+        ("long = 1" + "0" * 5000,
+         "TOML syntax error: Exceeds the limit (4300 digits) for integer string conversion"),
+    ],
+    ids=["arrays", "tables", "long-integer"],
+)
+def test_toml_that_tomllib_cannot_follow_is_a_syntax_error_not_a_recursion_or_value_error(
+        tmp_path, tail, reason):
+    path = tmp_path / "deep.toml"
+    path.write_text(tail + "\n" + DRONE_TEXT)
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(path)
+    assert info.value.key == str(path)
+    assert info.value.reason.startswith(reason)
+
+
+def test_polytope_rows_of_extreme_magnitude_are_scaled_before_the_lp():
+    """{1e308 z <= 5e306, -1e308 z <= 5e306, |vz| <= 0.05} is |z| <= 0.05: it was read as empty."""
+    W = {"A": [[1e308, 0.0], [-1e308, 0.0], [0.0, 1.0], [0.0, -1.0]],
+         "b": [5e306, 5e306, 0.05, 0.05]}
+    scenario = scenario_from_dict(edited({"sets.W": W}))
+    assert scenario.W.contains(np.array([0.049, -0.05]))
+    assert not scenario.W.contains(np.array([0.051, 0.0]))
+    zero_row = {"A": [[0.0, 0.0], [1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]],
+                "b": [-1.0, 1.0, 1.0, 1.0, 1.0]}
+    error = raises({"sets.W": zero_row})
+    assert error.key == "sets.W" and "a zero row of A has a negative entry of b" in error.reason
+
+
+@pytest.mark.parametrize(
+    ("spec", "message"),
+    [
+        ("F[0,5] (z >= 3 & z <= 1)",
+         "in F[0, 5] (z >= 3 & z <= 1): the region to reach 'z >= 3 & z <= 1' has no point in "
+         "sets.X, so the task can never be satisfied"),
+        ("G[0,5] (z >= 3 & z <= 1)",
+         "in G[0, 5] (z >= 3 & z <= 1): the region 'z >= 3 & z <= 1' has no point in sets.X"),
+        ("(z >= 0) U'[0,5] (z >= 3 & z <= 1)", "the region to reach 'z >= 3 & z <= 1' has no"),
+        ("(z <= 0) U'[2,5] (z >= 3)", "the regions 'z <= 0' and 'z >= 3' have no common point "
+         "in sets.X (both must hold at the instant the second is reached)"),
+        ("(z <= 0) U[2,5] (z >= 3)", "in (z <= 0) U[2, 5] (z >= 3): the regions 'z <= 0' and"),
+        ("F[0,5] z >= 200", "the region to reach 'z >= 200' has no point in sets.X"),
+        ("G[0,5] (z >= 200 | z <= -1)", "the region 'z >= 200 | z <= -1' has no point"),
+        ("F[0,5] false", "the region to reach '!true' has no point in sets.X"),
+        ("F[0,5] (0*z >= 1)", "the region to reach '0 >= 1' has no point in sets.X"),
+        ("F[0,5] (-9*vz in [1e300, 1e300])", "the region to reach '-9*vz in [1e+300, 1e+300]'"),
+        ("F[0,8] (z in [12,14]) & G[0,8] (z in [5,15]) & (z in [13,23]) U'[12,20] (vz >= 6)",
+         "in (z in [13, 23]) U'[12, 20] (vz >= 6): the region to reach 'vz >= 6' has no point"),
+    ],
+    ids=["F", "G", "U'-reach", "U'-both", "U-both", "F-outside-X", "G-union-outside-X", "false",
+         "zero-row", "beyond-highs-infinity", "third-part"],
+)
+def test_task_whose_region_has_no_point_in_X_is_rejected_on_task_spec(spec, message):
+    error = raises({"task.spec": spec})
+    assert error.key == "task.spec"
+    assert message in error.reason
+
+
+@pytest.mark.parametrize(
+    "spec",
+    ["F[0,5] (z in [3, 3])", "G[0,5] (z >= 200 | z <= 0)", "F[0,5] (z >= 100)",
+     "(z <= 3) U'[2,5] (z >= 3)", "G[0,20] (vz >= -5 & vz <= 5)"],
+    ids=["point", "union-touching-X", "boundary", "both-on-a-face", "all-of-X"],
+)
+def test_regions_that_only_touch_X_are_accepted(spec):
+    assert scenario_from_dict(edited({"task.spec": spec})).task.text == spec
+
+
+def test_too_many_disjuncts_is_a_scenario_error_not_a_spec_error():
+    body = " & ".join(["(z >= 1 | vz >= 1)"] * 13)  # 2**13 disjuncts
+    for spec in (f"G[0,5] ({body})", f"F[0,5] ({body})"):
+        error = raises({"task.spec": spec})
+        assert error.key == "task.spec" and "expands to 8192 disjuncts" in error.reason

@@ -212,7 +212,8 @@ HUGE = 10**400
 
 #: One value of every TOML type, and Python values a caller of ``scenario_from_dict`` may pass.
 junk_scalar = st.one_of(
-    st.sampled_from([0, 1, -1, 2, 20, 10**9, HUGE, -HUGE, 10**5000, 2**63, True, False,
+    st.integers(4300, 5000).map(lambda k: -(10**k)),  # too long to convert to text
+    st.sampled_from([0, 1, -1, 2, 20, 10**9, HUGE, -HUGE, 2**63, True, False,
                      math.nan, math.inf, -math.inf, 1e308, -1e308, 5e-324, -0.0, 0.5, 1e-12,
                      "", " ", "1.0", "nan", "z", "drone", "uniform", "quadratic", "auto",
                      "F[0,5] (z >= 3 & z <= 1)", "\U0001f600", "\x00",
@@ -284,6 +285,145 @@ def mutated_toml(draw: st.DrawFn, base: str) -> str:
                      "[]", "{}", "[1, 2]", "[[1], [2, 3]]", "1e-320", "-0.0", "2.5"]))
                 text = text[: match.start()] + replacement + text[match.end() :]
         else:
-            depth = draw(st.integers(1, 4_000))
+            depth = draw(st.one_of(st.integers(1, 50), st.sampled_from([999, 1000, 4_000])))
             text += "\nextra = " + "[" * depth + "1" + "]" * depth + "\n"
     return text
+
+
+# --------------------------------------------------------------------------- scenario dicts
+#: Replacement sets: empty (lower > upper, infeasible A/b), unbounded, degenerate, other sizes.
+SET_FAULTS = (
+    {"lower": [1.0, 0.0], "upper": [0.0, 1.0]},
+    {"lower": [0.0], "upper": [-1.0]},
+    {"A": [[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]], "b": [-1.0, -1.0, 1.0, 1.0]},
+    {"A": [[1.0, 0.0], [0.0, 1.0]], "b": [1.0, 1.0]},
+    {"A": [[1.0], [-1.0]], "b": [1.0, -2.0]},
+    {"A": [[0.0, 0.0]], "b": [-1.0]},
+    {"A": [[1e308, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]], "b": [1.0, 1.0, 1.0, 1.0]},
+    {"A": [[1e-300, 0.0], [-1e-300, 0.0], [0.0, 1.0], [0.0, -1.0]], "b": [1.0, 1.0, 1.0, 1.0]},
+    {"A": [], "b": []},
+    {"A": [[1.0, 0.0]], "b": []},
+    {"lower": [0.0, 0.0], "upper": [0.0, 0.0]},
+    {"lower": [-1e308, -1e308], "upper": [1e308, 1e308]},
+    {"lower": [0.0, 0.0], "upper": [1.0, 1.0], "A": [[1.0]]},
+    {},
+)
+#: Replacement tasks: regions with no point (in X), windows far past the horizon, junk.
+SPEC_FAULTS = (
+    "F[0,5] (z >= 3 & z <= 1)",
+    "G[0,5] (z >= 3 & z <= 1)",
+    "(z >= 0) U'[0,5] (z >= 3 & z <= 1)",
+    "(z <= 0) U'[2,5] (z >= 3)",
+    "(z <= 0) U[2,5] (z >= 3)",
+    "F[0,5] z >= 200",
+    "G[0,5] (z >= 200 | z <= -1)",
+    "F[0,5] (z >= 200 | z <= 50)",
+    "F[0,5] false",
+    "G[0,3] !true",
+    "F[0,5] (0*z >= 1)",
+    "F[0,1000000000] z >= 1",
+    "F[0,1000001] z >= 1",
+    "F[0," + "9" * 5000 + "] z >= 1",
+    "G[0,1] " + "(" * 10_000 + "z >= 1" + ")" * 10_000,
+    "G[0,1] " + "!" * 10_000 + "z >= 1",
+    "F[0,2] px >= 1",
+    "F[0,2] (z >= 12) & G[0,20] vz in [-5, 5]",
+)
+NEAR_MISS_KEYS = ("nam", "Name", "sytem", "set", "tasks", "controler", "simulations", "A ", "b",
+                  "lower", "upper", "x_0", "horizn", "spec", "k", "T_Max", "seed", "runs", "W",
+                  "X", "type", "R", "weights", "regions", "\U0001f600", "", "a.b")
+
+
+def _paths(value, limit: int = 6) -> list[tuple]:
+    """Paths into nested dicts and lists (at most ``limit`` deep), the root ``()`` first."""
+    out, stack = [], [((), value)]
+    while stack:
+        path, item = stack.pop()
+        out.append(path)
+        if len(path) >= limit:
+            continue
+        if isinstance(item, dict):
+            stack.extend(((*path, key), child) for key, child in reversed(item.items()))
+        elif isinstance(item, list):
+            stack.extend(((*path, i), child) for i, child in reversed(list(enumerate(item))))
+    return out
+
+
+def _get(root, path):
+    for part in path:
+        root = root[part]
+    return root
+
+
+def _reshaped(draw: st.DrawFn, value: list):
+    """``value`` transposed, cut, padded, flattened, wrapped or made ragged."""
+    op = draw(st.integers(0, 6))
+    if op == 0 and value and all(isinstance(row, list) for row in value):
+        width = min(len(row) for row in value)
+        return [[row[j] for row in value] for j in range(width)]
+    if op == 1 and value:
+        return value[:-1]
+    if op == 2:
+        return value + value[-1:] if value else [[]]
+    if op == 3:
+        return [item for row in value for item in (row if isinstance(row, list) else [row])]
+    if op == 4:
+        return [value]
+    if op == 5 and value and isinstance(value[0], list):
+        return [value[0][:-1], *value[1:]]
+    return [*value, draw(junk_scalar)]
+
+
+def _perturbed(draw: st.DrawFn, value):
+    """A number scaled, negated or blown up; a string mutated; anything else replaced."""
+    if isinstance(value, bool):
+        return not value
+    if isinstance(value, (int, float)) and abs(value) < 1e18:
+        return draw(st.sampled_from([-value, value * 1e300, value + 1, value - 1, 0, value * 0.5,
+                                     HUGE, value * -1e-300, int(value)]))
+    if isinstance(value, str):
+        return draw(st.one_of(mutated(st.just(value)), st.sampled_from(SPEC_FAULTS)))
+    return draw(junk_value)
+
+
+@st.composite
+def mutated_data(draw: st.DrawFn, base: dict) -> dict:
+    """A deep copy of ``base`` with 1–4 random faults: junk values of every type, deleted and
+    added keys, reshaped arrays, perturbed numbers and strings, faulty sets and tasks."""
+    import copy
+
+    data = copy.deepcopy(base)
+    for _ in range(draw(st.integers(1, 4))):
+        paths = _paths(data)
+        path = draw(st.sampled_from(paths[1:]))
+        parent, last = _get(data, path[:-1]), path[-1]
+        value = parent[last]
+        op = draw(st.integers(0, 7))
+        if op == 0:
+            parent[last] = draw(junk_value)
+        elif op == 1:
+            del parent[last]
+        elif op == 2:
+            target = value if isinstance(value, dict) else parent
+            if isinstance(target, dict):
+                target[draw(st.sampled_from(NEAR_MISS_KEYS))] = draw(junk_value)
+            else:
+                target.append(draw(junk_value))
+        elif op == 3 and isinstance(value, list):
+            parent[last] = _reshaped(draw, value)
+        elif op == 4:
+            parent[last] = _perturbed(draw, value)
+        elif op == 5 and len(path) >= 2 and path[0] == "sets" and isinstance(parent, dict):
+            data["sets"][path[1]] = copy.deepcopy(draw(st.sampled_from(SET_FAULTS)))
+        elif op == 6:
+            data.setdefault("task", {})
+            if isinstance(data["task"], dict):
+                faulty = draw(st.integers(0, 2)) > 0
+                data["task"]["spec"] = draw(st.sampled_from(SPEC_FAULTS) if faulty
+                                            else mutated(task_texts))
+        else:
+            other = draw(st.sampled_from(paths[1:]))
+            if other[: len(path)] != path and path[: len(other)] != other:
+                other_parent = _get(data, other[:-1])
+                parent[last], other_parent[other[-1]] = other_parent[other[-1]], value
+    return data

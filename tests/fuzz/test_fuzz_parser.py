@@ -107,8 +107,13 @@ def test_state_formula_text_gives_a_usable_formula_or_a_positioned_spec_error(te
     hash(formula)
     again = parse_state_formula(format_state_formula(formula, NAMES), NAMES)
     assert without_text(again) == without_text(formula)
-    # the same formula under a temporal operator is a task with that body
+    # the same formula under a temporal operator is a task with that body (unless the added
+    # parentheses pass the nesting limit)
     for op, cls in (("F", Eventually), ("G", Always)):
-        task = parse_task(f"{op}[0, 1] ({text}\n)", NAMES)
+        try:
+            task = parse_task(f"{op}[0, 1] ({text}\n)", NAMES)
+        except SpecError as err:
+            assert err.reason.startswith("nested too deeply"), err
+            continue
         assert isinstance(task.parts[0], cls)
         assert without_text(task.parts[0].body) == without_text(formula)

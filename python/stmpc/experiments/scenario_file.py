@@ -40,7 +40,19 @@ The format (every table and key below; ``#`` marks optional entries)::
     seed = 0                             # >= 0
 
 ``X`` and ``W`` are sets of states (``n`` coordinates), ``U`` a set of inputs (``m``). Every
-set must be nonempty and bounded (checked by linear programs, HiGHS through SciPy).
+set must be nonempty and bounded (checked by linear programs, HiGHS through SciPy, on the rows
+scaled to unit norm). Every region the task needs must have a point in ``X``: the region of a
+``G``, the region to reach of an ``F``/``U``/``U'``, and for ``U``/``U'`` the two regions
+together (at the witness instant both hold, DESIGN.md §1); otherwise the task can never be
+satisfied and the scenario is rejected on ``task.spec``, naming the region (one LP per
+polyhedron of the region's DNF, :func:`stmpc.geometry.ops.is_empty`). Regions that are each
+nonempty but exclude one another over a shared window are not detected.
+
+Numbers are finite everywhere (NaN and ±inf are rejected, as are integers too large for a
+float); ``task.horizon`` and ``controller.T_max`` are at most
+:data:`~stmpc.spec.parser.MAX_TIME`, ``simulation.runs`` and ``simulation.seed`` at most
+``2**63 − 1``, ``controller.time_limit`` at most ``1e20`` s (SCIP's largest). Nesting deeper
+than Python's parser of TOML can follow is reported as a syntax error of the file.
 
 Every problem raises :class:`~stmpc.errors.ScenarioError` whose ``key`` is the dotted key of
 the offending entry (``sets.X.lower``, ``system.A[1][0]``) and whose reason says what was
@@ -61,12 +73,15 @@ from typing import Any
 
 import numpy as np
 
-from stmpc.errors import ScenarioError, SpecError
+from stmpc.errors import ScenarioError, SolverError, SpecError
 from stmpc.experiments.scenario import ControllerSettings, Scenario, SimulationSettings
 from stmpc.geometry.polytope import HPolytope
 from stmpc.planning.cost import Cost, L1InputCost, QuadraticInputCost
-from stmpc.spec.ast import Task
+from stmpc.spec.ast import StateFormula, Task
 from stmpc.spec.builder import NON_FINITE_WORDS, RESERVED_WORDS
+from stmpc.spec.parser import MAX_TIME
+from stmpc.spec.printing import format_state_formula, format_temporal
+from stmpc.spec.regions import region_of
 from stmpc.systems.linear import LinearSystem
 
 if sys.version_info >= (3, 11):
@@ -80,6 +95,10 @@ TASK_KEYWORDS = RESERVED_WORDS | NON_FINITE_WORDS
 DISTURBANCE_MODELS = ("uniform", "vertex", "zero")
 SOLVERS = ("auto", "bnb", "scip")
 COST_TYPES = ("quadratic", "l1")
+#: Largest ``simulation.runs`` and ``simulation.seed`` (a signed 64-bit integer).
+MAX_INT = 2**63 - 1
+#: Largest ``controller.time_limit`` in seconds (the largest SCIP accepts).
+MAX_TIME_LIMIT = 1e20
 
 _TOP_KEYS = {"name": True, "description": False, "system": True, "sets": True, "task": True,
              "controller": False, "simulation": False}
@@ -113,6 +132,11 @@ def load_scenario(path: str | Path) -> Scenario:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(str(path), _toml_reason(str(exc))) from None
+    except RecursionError:  # tomllib descends once per nested array or inline table
+        raise ScenarioError(str(path), "TOML syntax error: arrays or tables nested too "
+                            "deeply") from None
+    except ValueError as exc:  # an integer literal of more than 4300 digits
+        raise ScenarioError(str(path), f"TOML syntax error: {exc}".split(";")[0]) from None
     return scenario_from_dict(data, source=str(path))
 
 
@@ -160,7 +184,7 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
 
     task_data = _table(data["task"], "task")
     _check_keys(task_data, "task", _TASK_KEYS)
-    horizon = _integer(task_data["horizon"], "task.horizon", minimum=1)
+    horizon = _integer(task_data["horizon"], "task.horizon", minimum=1, maximum=MAX_TIME)
     spec = _string(task_data["spec"], "task.spec", nonempty=True)
     task = _parse_task(spec, states)
     if task.end > horizon:
@@ -178,7 +202,11 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
         name=name, system=system, X=X, U=U, W=W, x0=x0, horizon=horizon, task=task, cost=cost,
         controller=controller, simulation=simulation, regions=regions, source=dict(data),
     )
-    scenario.normal_form  # noqa: B018 - computed once here, so a broken task fails early
+    try:
+        scenario.normal_form  # noqa: B018 - computed once here, so a broken task fails early
+    except SpecError as exc:
+        raise ScenarioError("task.spec", str(exc)) from None
+    _check_regions_meet(scenario, "task.spec")
     return scenario
 
 
@@ -191,6 +219,57 @@ def _parse_task(spec: str, states: Sequence[str]) -> Task:
         return parse_task(spec, states)
     except SpecError as exc:
         raise ScenarioError("task.spec", str(exc)) from None
+
+
+def _check_regions_meet(scenario: Scenario, key: str) -> None:
+    """Raise on ``key`` unless every region a sub-task needs has a point in ``X``.
+
+    For ``G[a,b] φ``: ``H^φ ∩ X ≠ ∅``; for ``φ1 U'[a,b] φ2`` (``F`` has ``φ1 = true``):
+    ``H^{φ2} ∩ X ≠ ∅`` and ``H^{φ1} ∩ H^{φ2} ∩ X ≠ ∅``. A region is the union of the
+    polyhedra of its DNF (:func:`stmpc.spec.regions.region_of`), empty iff every member is; an
+    LP failure counts as "not empty" (the scenario is not rejected on a doubt).
+    """
+    form, names = scenario.normal_form, scenario.state_names
+    for i, sub in enumerate(form.subtasks):
+        part = _shorten(format_temporal(scenario.task.parts[sub.source], names), 80)
+        if sub.kind == "G":
+            if _misses(sub.keep, scenario):
+                raise ScenarioError(key, f"in {part}: the region {_region_text(sub.keep, names)} "
+                                    "has no point in sets.X, so the task can never be satisfied")
+            continue
+        if _misses(sub.reach, scenario):
+            raise ScenarioError(key, f"in {part}: the region to reach "
+                                f"{_region_text(sub.reach, names)} has no point in sets.X, so "
+                                "the task can never be satisfied")
+        if _misses(form.witness_formula(i), scenario):
+            raise ScenarioError(
+                key, f"in {part}: the regions {_region_text(sub.keep, names)} and "
+                f"{_region_text(sub.reach, names)} have no common point in sets.X (both must hold "
+                "at the instant the second is reached), so the task can never be satisfied")
+
+
+def _misses(formula: StateFormula, scenario: Scenario) -> bool:
+    """Whether the region of ``formula`` has no point in ``X`` (see :func:`_check_regions_meet`)."""
+    from stmpc.geometry.ops import is_empty
+    from stmpc.reach.task_geometry import region_polytopes
+
+    try:
+        members = region_polytopes(region_of(formula, scenario.system.n))
+    except SpecError as exc:  # too many disjuncts
+        raise ScenarioError("task.spec", str(exc)) from None
+    for member in members:
+        P = scenario.X.intersect(member)
+        try:
+            if not is_empty(P):
+                return False
+        except SolverError:  # e.g. bounds beyond HiGHS' infinity (1e20): try with presolve
+            if _feasibility(P) != "empty":
+                return False
+    return True
+
+
+def _region_text(formula: StateFormula, names: Sequence[str]) -> str:
+    return repr(_shorten(format_state_formula(formula, names), 80))
 
 
 def _regions(value: Any, key: str, states: Sequence[str]) -> dict[str, str]:
@@ -231,8 +310,11 @@ def _cost(value: Any, key: str, inputs: Sequence[str]) -> Cost:
         R = _matrix(value["R"], f"{key}.R", (m, m), f"rows and columns per input {_list(inputs)}")
         if not np.allclose(R, R.T, rtol=0.0, atol=1e-12 * max(1.0, float(np.abs(R).max()))):
             raise ScenarioError(f"{key}.R", "must be symmetric")
-        smallest = float(np.linalg.eigvalsh(R).min())
-        if smallest <= 0.0:
+        try:
+            smallest = float(np.linalg.eigvalsh(R).min())
+        except np.linalg.LinAlgError:
+            smallest = math.nan
+        if not smallest > 0.0:
             raise ScenarioError(
                 f"{key}.R", f"must be positive definite (smallest eigenvalue {smallest:g})"
             )
@@ -253,7 +335,7 @@ def _controller(value: Any, key: str) -> ControllerSettings:
     if "K" in table:
         fields["K"] = _real(table["K"], f"{key}.K", minimum=0.0)
     if "T_max" in table:
-        fields["T_max"] = _integer(table["T_max"], f"{key}.T_max", minimum=1)
+        fields["T_max"] = _integer(table["T_max"], f"{key}.T_max", minimum=1, maximum=MAX_TIME)
     if "robust_first_step" in table:
         fields["robust_first_step"] = _boolean(table["robust_first_step"],
                                                f"{key}.robust_first_step")
@@ -263,6 +345,9 @@ def _controller(value: Any, key: str) -> ControllerSettings:
         limit = _real(table["time_limit"], f"{key}.time_limit")
         if limit <= 0:
             raise ScenarioError(f"{key}.time_limit", f"must be positive, got {limit:g}")
+        if limit > MAX_TIME_LIMIT:
+            raise ScenarioError(f"{key}.time_limit",
+                                f"must be <= {MAX_TIME_LIMIT:g} s (SCIP's largest), got {limit:g}")
         fields["time_limit"] = limit
     if "gap" in table:
         fields["gap"] = _real(table["gap"], f"{key}.gap", minimum=0.0)
@@ -277,9 +362,9 @@ def _simulation(value: Any, key: str) -> SimulationSettings:
         fields["disturbance"] = _choice(table["disturbance"], f"{key}.disturbance",
                                         DISTURBANCE_MODELS, what="disturbance model")
     if "runs" in table:
-        fields["runs"] = _integer(table["runs"], f"{key}.runs", minimum=1)
+        fields["runs"] = _integer(table["runs"], f"{key}.runs", minimum=1, maximum=MAX_INT)
     if "seed" in table:
-        fields["seed"] = _integer(table["seed"], f"{key}.seed", minimum=0)
+        fields["seed"] = _integer(table["seed"], f"{key}.seed", minimum=0, maximum=MAX_INT)
     return SimulationSettings(**fields)
 
 
@@ -322,19 +407,52 @@ def _check_compact(poly: HPolytope, key: str) -> None:
     dim = poly.dim
     if poly.n_constraints == 0:
         raise ScenarioError(key, "has no constraint: the set is unbounded")
+    A, b = _unit_rows(poly.A, poly.b)
+    if A is None:
+        raise ScenarioError(key, "a zero row of A has a negative entry of b (0 <= b fails): "
+                            "the set is empty")
+    if A.shape[0] == 0:
+        raise ScenarioError(key, "every row of A is zero: the set is unbounded")
     free = [(None, None)] * dim
-    feasible = linprog(np.zeros(dim), A_ub=poly.A, b_ub=poly.b, bounds=free, method="highs")
+    feasible = linprog(np.zeros(dim), A_ub=A, b_ub=b, bounds=free, method="highs")
     if feasible.status == 2:
         raise ScenarioError(key, "the constraints A x <= b have no solution: the set is empty")
     for i in range(dim):
         for sign, word in ((1.0, "below"), (-1.0, "above")):
             c = np.zeros(dim)
             c[i] = sign
-            res = linprog(c, A_ub=poly.A, b_ub=poly.b, bounds=free, method="highs")
+            res = linprog(c, A_ub=A, b_ub=b, bounds=free, method="highs")
             if res.status == 3:
                 raise ScenarioError(
                     key, f"the set is unbounded (coordinate {i} is not bounded {word})"
                 )
+
+
+def _feasibility(poly: HPolytope) -> str:
+    """``"empty"``, ``"point"`` or ``"unknown"``: SciPy's HiGHS (presolve on) on the unit rows."""
+    from scipy.optimize import linprog
+
+    A, b = _unit_rows(poly.A, poly.b)
+    if A is None:
+        return "empty"
+    if A.shape[0] == 0:
+        return "point"
+    res = linprog(np.zeros(poly.dim), A_ub=A, b_ub=b, bounds=[(None, None)] * poly.dim,
+                  method="highs")
+    return {0: "point", 2: "empty"}.get(res.status, "unknown")
+
+
+def _unit_rows(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray | None, np.ndarray]:
+    """The rows of ``A x <= b`` scaled to unit norm, zero rows dropped (``A = None`` when a
+    zero row reads ``0 <= b_i < 0``). Rows are first divided by their largest entry, so
+    coefficients near 1e308 or 1e-300 neither overflow nor vanish."""
+    scale = np.abs(A).max(axis=1) if A.size else np.zeros(A.shape[0])
+    zero = scale == 0.0
+    if np.any(b[zero] < 0.0):
+        return None, b
+    A, b = A[~zero] / scale[~zero, None], b[~zero] / scale[~zero]
+    norms = np.linalg.norm(A, axis=1)
+    return A / norms[:, None], b / norms
 
 
 # --------------------------------------------------------------------------- values
@@ -365,15 +483,17 @@ def _closest(word: str, allowed: Sequence[str]) -> str | None:
 
 
 def _check_finite(value: Any, key: str) -> None:
-    """NaN and ±inf are rejected anywhere in the file."""
-    if isinstance(value, float) and not math.isfinite(value):
-        raise ScenarioError(key or "<root>", f"must be a finite number, got {value}")
-    if isinstance(value, Mapping):
-        for name, item in value.items():
-            _check_finite(item, _join(key, name))
-    elif isinstance(value, list):
-        for i, item in enumerate(value):
-            _check_finite(item, f"{key}[{i}]")
+    """NaN and ±inf are rejected anywhere in the file (depth-first, without recursion, so a
+    deeply nested list cannot exhaust the stack)."""
+    stack = [(key, value)]
+    while stack:
+        key, value = stack.pop()
+        if isinstance(value, float) and not math.isfinite(value):
+            raise ScenarioError(key or "<root>", f"must be a finite number, got {value}")
+        if isinstance(value, Mapping):
+            stack.extend((_join(key, name), item) for name, item in reversed(value.items()))
+        elif isinstance(value, list):
+            stack.extend((f"{key}[{i}]", item) for i, item in reversed(list(enumerate(value))))
 
 
 def _table(value: Any, key: str) -> Mapping[str, Any]:
@@ -399,17 +519,29 @@ def _boolean(value: Any, key: str) -> bool:
 def _real(value: Any, key: str, minimum: float | None = None) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ScenarioError(key, f"expected a number, got {_type_name(value)}")
-    number = float(value)
+    number = _as_float(value, key)
     if minimum is not None and number < minimum:
         raise ScenarioError(key, f"must be >= {minimum:g}, got {number:g}")
     return number
 
 
-def _integer(value: Any, key: str, minimum: int | None = None) -> int:
+def _as_float(value: int | float, key: str) -> float:
+    """``float(value)``; an integer beyond the float range is an error on ``key``."""
+    try:
+        return float(value)
+    except OverflowError:
+        raise ScenarioError(
+            key, f"must be a finite number, got {_type_name(value)}, too large for a float"
+        ) from None
+
+
+def _integer(value: Any, key: str, minimum: int | None = None, maximum: int = MAX_INT) -> int:
     if isinstance(value, bool) or not isinstance(value, int):
         raise ScenarioError(key, f"expected an integer, got {_type_name(value)}")
     if minimum is not None and value < minimum:
-        raise ScenarioError(key, f"must be >= {minimum}, got {value}")
+        raise ScenarioError(key, f"must be >= {minimum}, got {_shown(value)}")
+    if value > maximum:
+        raise ScenarioError(key, f"must be <= {maximum}, got {_shown(value)}")
     return int(value)
 
 
@@ -420,7 +552,7 @@ def _choice(value: Any, key: str, choices: Sequence[str], what: str) -> str:
         close = _closest(value, list(choices))
         hint = f"; did you mean {close!r}?" if close else ""
         raise ScenarioError(
-            key, f"unknown {what} {value!r}{hint} (expected one of {_list(choices)})"
+            key, f"unknown {what} {_shown(value)}{hint} (expected one of {_list(choices)})"
         )
     return value
 
@@ -438,7 +570,8 @@ def _names(value: Any, key: str, what: str) -> list[str]:
         if not name.isidentifier():
             raise ScenarioError(
                 f"{key}[{i}]",
-                f"{name!r} is not a valid name (letters, digits and _, not starting with a digit)",
+                f"{_shown(name)} is not a valid name "
+                "(letters, digits and _, not starting with a digit)",
             )
         if name in TASK_KEYWORDS:
             raise ScenarioError(
@@ -462,7 +595,7 @@ def _vector(value: Any, key: str, size: int | None, what: str) -> np.ndarray:
             raise ScenarioError(f"{key}[{i}]", f"expected a number, got {_type_name(item)}")
     if size is not None and len(value) != size:
         raise ScenarioError(key, f"expected {expected}, got {len(value)} numbers")
-    return np.array(value, dtype=float)
+    return np.array([_as_float(item, f"{key}[{i}]") for i, item in enumerate(value)], dtype=float)
 
 
 def _matrix(value: Any, key: str, shape: tuple[int, int], what: str) -> np.ndarray:
@@ -481,7 +614,9 @@ def _matrix(value: Any, key: str, shape: tuple[int, int], what: str) -> np.ndarr
                 )
         if len(row) != cols:
             raise ScenarioError(f"{key}[{i}]", f"expected {cols} columns ({what}), got {len(row)}")
-    return np.array(value, dtype=float).reshape(rows, cols)
+    entries = [[_as_float(item, f"{key}[{i}][{j}]") for j, item in enumerate(row)]
+               for i, row in enumerate(value)]
+    return np.array(entries, dtype=float).reshape(rows, cols)
 
 
 # --------------------------------------------------------------------------- formatting
@@ -511,11 +646,26 @@ def _type_name(value: Any) -> str:
     names = {bool: "a boolean", int: "an integer", float: "a number", str: "a string",
              list: "a list"}
     for kind, label in names.items():
+        if type(value) is kind and kind is int and abs(value) >= 10**20:
+            return _shown(value)
         if type(value) is kind:
-            return f"{label} ({value!r})" if kind is not list else label
+            return f"{label} ({_shown(value)})" if kind is not list else label
     if isinstance(value, Mapping):
         return "a table"
     return type(value).__name__
+
+
+def _shown(value: Any) -> str:
+    """A short ``repr``: an integer of more than 20 digits by its size, long text cut."""
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) >= 10**20:
+        sign = "a negative" if value < 0 else "an"
+        return f"{sign} integer of about {int(value.bit_length() * math.log10(2))} digits"
+    return _shorten(repr(value), 60)
+
+
+def _shorten(text: str, limit: int) -> str:
+    """``text``, cut to ``limit`` characters with an ellipsis and the full length."""
+    return text if len(text) <= limit else f"{text[: limit - 20]}... ({len(text)} characters)"
 
 
 def _describe(value: Any) -> str:
