@@ -98,10 +98,11 @@ def check_error(err: ScenarioError, data: Callable[[], object], source: str) -> 
     assert str(err).startswith(f"{err.key}: ") and err.reason
     if err.key == source:
         return
-    top = KEY.match(err.key).group()
-    if top not in TOP_KEYS:
+    if KEY.match(err.key).group() not in TOP_KEYS:  # an unknown key, maybe with a dot in it
         document = data()
-        assert isinstance(document, dict) and top in map(str, document), err.key
+        assert isinstance(document, dict), err.key
+        assert any(err.key == key or err.key.startswith((f"{key}.", f"{key}["))
+                   for key in map(str, document)), err.key
 
 
 def check_really_unsatisfiable(data: dict) -> None:
