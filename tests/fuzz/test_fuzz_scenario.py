@@ -140,6 +140,7 @@ def test_mutated_scenario_dicts_give_a_checked_scenario_or_a_keyed_error():
         outcomes["<loaded>"] += 1
 
     run()
+    assert sum(outcomes.values()) - outcomes["<unsatisfiable>"] >= 2000  # every example counted
     # the mutations reach both outcomes and many different keys
     assert outcomes["<loaded>"] >= 50 and outcomes["<unsatisfiable>"] >= 20, outcomes
     assert len(outcomes) >= 40, outcomes
@@ -185,5 +186,6 @@ def test_mutated_toml_files_give_a_checked_scenario_or_a_keyed_error(folder):
         outcomes["<loaded>"] += 1
 
     run()
+    assert sum(outcomes.values()) >= 2000  # every example counted
     assert outcomes["<loaded>"] >= 50 and outcomes["<file>"] >= 200, outcomes
     assert len(outcomes) >= 15, outcomes
