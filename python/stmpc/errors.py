@@ -23,11 +23,25 @@ class SpecError(StmpcError):
         self.text = text
         self.position = position
         if text is not None and position is not None:
-            caret = " " * position + "^"
-            message = f"{reason} (at position {position})\n  {text}\n  {caret}"
+            shown, offset = _window(text, position)
+            caret = " " * offset + "^"
+            message = f"{reason} (at position {position})\n  {shown}\n  {caret}"
         else:
             message = reason
         super().__init__(message)
+
+
+def _window(text: str, position: int, width: int = 60) -> tuple[str, int]:
+    """The line of ``text`` holding ``position``, cut to ``±width`` characters around it, and
+    the offset of ``position`` in what is shown (long or multi-line inputs stay readable)."""
+    position = max(0, min(position, len(text)))
+    start = text.rfind("\n", 0, position) + 1
+    end = text.find("\n", position)
+    end = len(text) if end < 0 else end
+    left, right = max(start, position - width), min(end, position + width)
+    prefix = "…" if left > start else ""
+    suffix = "…" if right < end else ""
+    return prefix + text[left:right] + suffix, position - left + len(prefix)
 
 
 class ScenarioError(StmpcError):
