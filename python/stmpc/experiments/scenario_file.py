@@ -66,7 +66,7 @@ from __future__ import annotations
 import difflib
 import math
 import re
-import sys
+import tomllib
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -83,11 +83,6 @@ from stmpc.spec.parser import MAX_TIME
 from stmpc.spec.printing import format_state_formula, format_temporal
 from stmpc.spec.regions import region_of
 from stmpc.systems.linear import LinearSystem
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - exercised on Python 3.10 only
-    import tomli as tomllib
 
 #: Words of the task language that cannot name a state (or an input).
 TASK_KEYWORDS = RESERVED_WORDS | NON_FINITE_WORDS
