@@ -469,9 +469,11 @@ def minkowski_sum(P: HPolytope, Q: HPolytope, tol: float = TOL) -> HPolytope:
     """``P ⊕ Q = {p + q}``, exact, with its vertices cached; both must be bounded.
 
     In the plane (both full-dimensional) by the support function on the edge normals of both
-    (:func:`stmpc.geometry.planar.minkowski`); otherwise the hull of the vertex sums (Qhull),
-    where a box operand lets most sums be skipped (:func:`_box_sum_candidates`; in 4-D this
-    halves the hull's input). An empty operand gives the empty set.
+    (:func:`stmpc.geometry.planar.minkowski`); with a box operand by adding its edges one at a
+    time to the other's facets and ridges (:func:`_box_sum_by_segments`, no hull); otherwise,
+    or when that construction's consistency checks fail, the hull of the vertex sums (Qhull),
+    where a box operand lets most sums be skipped (:func:`_box_sum_candidates`). An empty
+    operand gives the empty set.
     """
     if P.dim != Q.dim:
         raise ValueError("minkowski_sum: dimensions differ")
@@ -484,9 +486,85 @@ def minkowski_sum(P: HPolytope, Q: HPolytope, tol: float = TOL) -> HPolytope:
     for X, VX, Y in ((P, VP, Q), (Q, VQ, P)):
         box = box_bounds(Y)
         if box is not None and X.dim <= 8:
+            AX, bX, _ = unit_rows(X, tol)
+            extended = _box_sum_by_segments(AX, bX, VX, *box, tol)
+            if extended is not None:
+                A, b, V = extended
+                return HPolytope(A, b, vertices=V)
             return from_vertices(_box_sum_candidates(X, VX, *box, tol), tol)
     sums = (VP[:, None, :] + VQ[None, :, :]).reshape(-1, P.dim)
     return from_vertices(sums, tol)
+
+
+def _box_sum_by_segments(A: np.ndarray, b: np.ndarray, V: np.ndarray, lower: np.ndarray,
+                         upper: np.ndarray, tol: float
+                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """``(A', b', V')`` of ``P ⊕ box`` for ``P = {x : A x ≤ b}`` (unit rows, every facet present)
+    with vertex set ``V``, or ``None`` when a consistency check fails (the caller falls back).
+
+    The box is the sum of its edges ``[−h_i e_i, h_i e_i]`` (plus its centre). Adding one edge
+    ``s`` to a polytope keeps every facet, shifted by ``h_i |a_i|``, and adds one facet per
+    *silhouette ridge* — two adjacent facets whose normals have opposite signs in coordinate
+    ``i`` — with the normal ``|a_{2,i}| a_1 + |a_{1,i}| a_2`` (orthogonal to ``e_i``) and the
+    support of ``P`` as offset. ``v ± h_i e_i`` is a vertex of the sum exactly when a facet at
+    ``v`` has ``±a_i > 0`` (the normal cone of ``v`` then contains a direction of that sign).
+    Facets are adjacent when they share ``≥ n − 1`` vertices (a ridge in up to 4-D; above, the
+    shared vertices must also span ``n − 2`` dimensions). Every new row is a supporting
+    hyperplane of the sum (its offset is a support value), so a spurious one cannot cut the set;
+    the checks — every facet and every vertex with ``n`` incidences, no vertex violating a row
+    — catch a redundant row or a point that is not a vertex of ``{A x ≤ b}``; beyond that ``V``
+    and ``(A, b)`` must describe the same polytope, as they do when ``V`` was enumerated from
+    ``(A, b)`` (the only use here).
+    """
+    n = A.shape[1]
+    centre, half = (lower + upper) / 2, (upper - lower) / 2
+    eps = 1e-9 * max(1.0, float(np.abs(V).max()))
+    incident = np.abs(V @ A.T - b) <= eps
+    if not (np.all(incident.sum(axis=0) >= n) and np.all(incident.sum(axis=1) >= n)):
+        return None
+    for i in range(n):
+        h = half[i]
+        if h <= tol:
+            continue
+        ai = A[:, i]
+        pos, neg = np.nonzero(ai > _ZERO_ROW)[0], np.nonzero(ai < -_ZERO_ROW)[0]
+        A_new, b_new = A, b + h * np.abs(ai)
+        if len(pos) and len(neg):
+            shared = incident[:, pos].T.astype(np.int32) @ incident[:, neg].astype(np.int32)
+            p, q = np.nonzero(shared >= n - 1)
+            first, second = pos[p], neg[q]
+            if n > 4 and len(first):
+                common = [V[incident[:, j] & incident[:, k]] for j, k in zip(first, second,
+                                                                             strict=True)]
+                ridge = np.array([np.linalg.matrix_rank(c[1:] - c[0], tol=10 * eps) >= n - 2
+                                  for c in common])
+                first, second = first[ridge], second[ridge]
+            if len(first):
+                R = np.abs(A[second, i])[:, None] * A[first] + np.abs(A[first, i])[:, None] * \
+                    A[second]
+                R[:, i] = 0.0
+                norms = np.linalg.norm(R, axis=1)
+                R = R[norms > _ZERO_ROW] / norms[norms > _ZERO_ROW, None]
+                A_new = np.vstack([A, R])
+                b_new = np.concatenate([b_new, (V @ R.T).max(axis=0)])
+        up = (incident & (ai > _ZERO_ROW)).any(axis=1)
+        down = (incident & (ai < -_ZERO_ROW)).any(axis=1)
+        shift = np.zeros(n)
+        shift[i] = h
+        V = np.vstack([V[up] + shift, V[down] - shift])
+        A, b = A_new, b_new
+        eps = 1e-9 * max(1.0, float(np.abs(V).max()))
+        slack = V @ A.T - b
+        if np.any(slack > 10 * eps):
+            return None
+        incident = np.abs(slack) <= eps
+        if not np.all(incident.sum(axis=0) >= n):
+            return None
+    b = b + A @ centre
+    scale = max(1.0, float(np.abs(b).max()))
+    _, first = np.unique(np.round(np.c_[A, b / scale], 10), axis=0, return_index=True)
+    first = np.sort(first)
+    return A[first], b[first], V + centre
 
 
 def _box_sum_candidates(P: HPolytope, V: np.ndarray, lower: np.ndarray, upper: np.ndarray,
