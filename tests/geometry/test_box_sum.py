@@ -50,3 +50,23 @@ def test_inconsistent_inputs_are_refused():
     # A point outside the rows is not a vertex of that polytope.
     outside = np.vstack([V, V.mean(axis=0) + 10 * A[0]])
     assert ops._box_sum_by_segments(A, b, outside, lower, upper, 1e-9) is None
+
+
+@pytest.mark.parametrize(("n", "m"), [(2, 1), (3, 2), (4, 2)])
+def test_preimage_by_zonotope_equals_the_projection(n, m):
+    rng = np.random.default_rng(40 + n)
+    for _ in range(8):
+        A = np.eye(n) + 0.3 * rng.normal(size=(n, n))
+        B = rng.normal(size=(n, m))
+        U = HPolytope.box(-rng.uniform(0.5, 2, m), rng.uniform(0.5, 2, m))
+        S = ops.from_vertices(rng.normal(size=(3 * n + 4, n)) * 3)
+        AS, bS, _ = ops.unit_rows(S)
+        direct = ops._preimage_by_zonotope(AS, bS, A, B, U, 1e-9)
+        assert direct is not None
+        lifted = HPolytope(np.vstack([np.hstack([AS @ A, AS @ B]),
+                                      np.hstack([np.zeros((U.n_constraints, n)), U.A])]),
+                           np.concatenate([bS, U.b]))
+        projected = ops.project(lifted, n)
+        directions = rng.normal(size=(200, n))
+        np.testing.assert_allclose(ops.support(HPolytope(direct.A, direct.b), directions),
+                                   ops.support(projected, directions), atol=1e-7)

@@ -499,36 +499,47 @@ def minkowski_sum(P: HPolytope, Q: HPolytope, tol: float = TOL) -> HPolytope:
 def _box_sum_by_segments(A: np.ndarray, b: np.ndarray, V: np.ndarray, lower: np.ndarray,
                          upper: np.ndarray, tol: float
                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-    """``(A', b', V')`` of ``P ⊕ box`` for ``P = {x : A x ≤ b}`` (unit rows, every facet present)
-    with vertex set ``V``, or ``None`` when a consistency check fails (the caller falls back).
+    """``(A', b', V')`` of ``P ⊕ box`` for ``P = {x : A x ≤ b}`` with vertex set ``V``, or
+    ``None`` when a consistency check fails: the box is its centre plus the segments
+    ``[−h_i e_i, h_i e_i]`` (:func:`sum_with_segments`)."""
+    half = (upper - lower) / 2
+    directions = np.diag(half)[half > tol]
+    return sum_with_segments(A, b, V, directions, (lower + upper) / 2, tol)
 
-    The box is the sum of its edges ``[−h_i e_i, h_i e_i]`` (plus its centre). Adding one edge
-    ``s`` to a polytope keeps every facet, shifted by ``h_i |a_i|``, and adds one facet per
-    *silhouette ridge* — two adjacent facets whose normals have opposite signs in coordinate
-    ``i`` — with the normal ``|a_{2,i}| a_1 + |a_{1,i}| a_2`` (orthogonal to ``e_i``) and the
-    support of ``P`` as offset. ``v ± h_i e_i`` is a vertex of the sum exactly when a facet at
-    ``v`` has ``±a_i > 0`` (the normal cone of ``v`` then contains a direction of that sign).
-    Facets are adjacent when they share ``≥ n − 1`` vertices (a ridge in up to 4-D; above, the
-    shared vertices must also span ``n − 2`` dimensions). Every new row is a supporting
-    hyperplane of the sum (its offset is a support value), so a spurious one cannot cut the set;
-    the checks — every facet and every vertex with ``n`` incidences, no vertex violating a row
-    — catch a redundant row or a point that is not a vertex of ``{A x ≤ b}``; beyond that ``V``
-    and ``(A, b)`` must describe the same polytope, as they do when ``V`` was enumerated from
-    ``(A, b)`` (the only use here).
+
+def sum_with_segments(A: np.ndarray, b: np.ndarray, V: np.ndarray, directions: np.ndarray,
+                      centre: np.ndarray, tol: float = TOL
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """``(A', b', V')`` of ``P ⊕ {c} ⊕ [−d_1, d_1] ⊕ … ⊕ [−d_k, d_k]`` (a zonotope) for
+    ``P = {x : A x ≤ b}`` (unit rows) with vertex set ``V``, exactly and without a hull; ``None``
+    when a consistency check fails (callers fall back to a hull).
+
+    Adding one segment ``[−d, d]`` keeps every facet, shifted by ``|a·d|``, and adds one facet
+    per *silhouette ridge* — two adjacent facets whose normals satisfy
+    ``(a_1·d)(a_2·d) < 0`` — with the normal ``|a_2·d| a_1 + |a_1·d| a_2`` (orthogonal to
+    ``d``) and the support of ``P`` as offset. ``v ± d`` is a vertex of the sum exactly when a
+    facet at ``v`` has ``±a·d > 0`` (the normal cone of ``v`` then holds a direction of that
+    sign). Facets are adjacent when they share ``≥ n − 1`` vertices (a ridge in up to 4-D;
+    above, the shared vertices must also span ``n − 2`` dimensions). Every new row is a
+    supporting hyperplane of the sum (its offset is a support value), so a spurious one cannot
+    cut the set. The checks — every facet and every vertex with ``n`` incidences, no vertex
+    violating a row — catch a redundant row or a point that is not a vertex of ``{A x ≤ b}``;
+    beyond that ``V`` and ``(A, b)`` must describe the same polytope, as they do when ``V`` was
+    enumerated from ``(A, b)``.
     """
     n = A.shape[1]
-    centre, half = (lower + upper) / 2, (upper - lower) / 2
     eps = 1e-9 * max(1.0, float(np.abs(V).max()))
     incident = np.abs(V @ A.T - b) <= eps
     if not (np.all(incident.sum(axis=0) >= n) and np.all(incident.sum(axis=1) >= n)):
         return None
-    for i in range(n):
-        h = half[i]
-        if h <= tol:
+    for d in np.atleast_2d(directions):
+        dd = float(d @ d)
+        if dd <= tol * tol:
             continue
-        ai = A[:, i]
-        pos, neg = np.nonzero(ai > _ZERO_ROW)[0], np.nonzero(ai < -_ZERO_ROW)[0]
-        A_new, b_new = A, b + h * np.abs(ai)
+        ad = A @ d
+        small = _ZERO_ROW * np.sqrt(dd)
+        pos, neg = np.nonzero(ad > small)[0], np.nonzero(ad < -small)[0]
+        A_new, b_new = A, b + np.abs(ad)
         if len(pos) and len(neg):
             shared = incident[:, pos].T.astype(np.int32) @ incident[:, neg].astype(np.int32)
             p, q = np.nonzero(shared >= n - 1)
@@ -540,18 +551,16 @@ def _box_sum_by_segments(A: np.ndarray, b: np.ndarray, V: np.ndarray, lower: np.
                                   for c in common])
                 first, second = first[ridge], second[ridge]
             if len(first):
-                R = np.abs(A[second, i])[:, None] * A[first] + np.abs(A[first, i])[:, None] * \
+                R = np.abs(ad[second])[:, None] * A[first] + np.abs(ad[first])[:, None] * \
                     A[second]
-                R[:, i] = 0.0
+                R -= np.outer(R @ d / dd, d)
                 norms = np.linalg.norm(R, axis=1)
                 R = R[norms > _ZERO_ROW] / norms[norms > _ZERO_ROW, None]
                 A_new = np.vstack([A, R])
                 b_new = np.concatenate([b_new, (V @ R.T).max(axis=0)])
-        up = (incident & (ai > _ZERO_ROW)).any(axis=1)
-        down = (incident & (ai < -_ZERO_ROW)).any(axis=1)
-        shift = np.zeros(n)
-        shift[i] = h
-        V = np.vstack([V[up] + shift, V[down] - shift])
+        up = (incident & (ad > small)).any(axis=1)
+        down = (incident & (ad < -small)).any(axis=1)
+        V = np.vstack([V[up] + d, V[down] - d])
         A, b = A_new, b_new
         eps = 1e-9 * max(1.0, float(np.abs(V).max()))
         slack = V @ A.T - b
@@ -659,6 +668,10 @@ def preimage_robust(
     ``{(x, u) : A_S (A x + B u) ≤ b_S − h_W(A_S),  A_U u ≤ b_U}``, i.e. of
     ``A x + B u ∈ S ⊖ W``, ``u ∈ U``. ``A`` is ``(n, n)``, ``B`` ``(n, m)``, ``U ⊂ Rᵐ``,
     ``W ⊂ Rⁿ`` (``None``: no disturbance). Not intersected with the state constraints.
+
+    When ``A`` is invertible and ``U`` a box the same set is ``A⁻¹((S ⊖ W) ⊕ (−B U))`` with
+    ``−B U`` a zonotope, computed without a lift, a projection or a hull
+    (:func:`sum_with_segments`, falling back to the projection if its checks fail).
     """
     A = np.atleast_2d(np.asarray(A, dtype=float))
     B = np.asarray(B, dtype=float).reshape(A.shape[0], -1)
@@ -667,8 +680,41 @@ def preimage_robust(
     AS, bS, empty = unit_rows(target, tol)
     if empty:
         return HPolytope.empty(n)
+    direct = _preimage_by_zonotope(AS, bS, A, B, U, tol)
+    if direct is not None:
+        return direct
     lifted = HPolytope(
         np.vstack([np.hstack([AS @ A, AS @ B]), np.hstack([np.zeros((U.n_constraints, n)), U.A])]),
         np.concatenate([bS, U.b]),
     )
     return project(lifted, n, tol)
+
+
+def _preimage_by_zonotope(AS: np.ndarray, bS: np.ndarray, A: np.ndarray, B: np.ndarray,
+                          U: HPolytope, tol: float) -> HPolytope | None:
+    """``A⁻¹(T ⊕ (−B U))`` for ``T = {y : AS y ≤ bS}`` and a box ``U`` (``None`` when ``A`` is
+    singular or ill-conditioned, ``U`` not a box, ``T`` unbounded or flat, or a check fails)."""
+    n = A.shape[0]
+    box = box_bounds(U)
+    if box is None or A.shape != (n, n) or np.linalg.cond(A) > 1e10:
+        return None
+    try:
+        points, rays, lines = cdd_adapter.h_to_v(AS, bS)
+    except SolverError:
+        return None
+    if len(rays) or len(lines) or len(points) <= n:
+        return None
+    V = _dedupe_points(points, TOL)
+    incident = np.abs(V @ AS.T - bS) <= 1e-9 * max(1.0, float(np.abs(V).max()))
+    facets = incident.sum(axis=0) >= n  # the other rows are redundant
+    lower, upper = box
+    half = (upper - lower) / 2
+    directions = (B * half).T[half > tol]
+    summed = sum_with_segments(AS[facets], bS[facets], V, directions, -B @ ((lower + upper) / 2),
+                               tol)
+    if summed is None:
+        return None
+    AZ, bZ, VZ = summed
+    rows = AZ @ A
+    norms = np.linalg.norm(rows, axis=1)
+    return HPolytope(rows / norms[:, None], bZ / norms, vertices=np.linalg.solve(A, VZ.T).T)
