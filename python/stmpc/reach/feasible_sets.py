@@ -39,6 +39,10 @@ from stmpc.geometry.polytope import HPolytope
 from stmpc.reach.task_geometry import TaskGeometry
 
 CACHE_FORMAT = 1
+#: Version of :func:`compute_feasible_sets`' output, part of the cache file name: bump it whenever
+#: a change to the recursion changes the sets it returns, so that no entry computed by an older
+#: version is loaded.
+SETS_ALGORITHM = 2
 
 
 @dataclass
@@ -326,16 +330,17 @@ def load_or_compute(scenario, cache_dir: Path | str | None = None, *, use_cache:
                     progress: Callable[[int], None] | None = None) -> FeasibleSets:
     """The feasible sets of ``scenario``, from the disk cache when a valid entry exists.
 
-    The cache file is ``<cache_dir>/feasible-<model hash>.json`` holding the sets and a SHA-256
-    checksum of them. A file that does not parse, fails its checksum, has another format or
-    belongs to another model is never read as valid: a ``RuntimeWarning`` names it and the sets
-    are recomputed and the file rewritten (:func:`write_atomic`). Processes filling the same
-    entry at once wait for the first one (a lock file beside it) and then load its result. When
-    the folder cannot be written the sets are returned uncached, with a warning.
+    The cache file is ``<cache_dir>/feasible-a<SETS_ALGORITHM>-<model hash>.json`` holding the
+    sets and a SHA-256 checksum of them. A file that does not parse, fails its checksum, has
+    another format or belongs to another model is never read as valid: a ``RuntimeWarning``
+    names it and the sets are recomputed and the file rewritten (:func:`write_atomic`).
+    Processes filling the same entry at once wait for the first one (a lock file beside it) and
+    then load its result. When the folder cannot be written the sets are returned uncached,
+    with a warning.
     """
     directory = Path(cache_dir) if cache_dir is not None else default_cache_dir()
     model_hash = scenario.model_hash()
-    path = directory / f"feasible-{model_hash[:32]}.json"
+    path = directory / f"feasible-a{SETS_ALGORITHM}-{model_hash[:32]}.json"
     if not use_cache:
         return compute_feasible_sets(scenario, progress=progress)
     sets = _read_cache(path, model_hash)
