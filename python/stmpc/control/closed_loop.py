@@ -255,9 +255,7 @@ class SelfTriggeredController:
 
     def _usable_inputs(self, result, steps: int) -> np.ndarray:
         """The planned inputs, or the centre of ``U`` repeated when the solver gave none."""
-        m = self.scenario.system.m
-        inputs = np.asarray(result.inputs, dtype=float).reshape(-1, m) if result.inputs is not \
-            None else np.zeros((0, m))
+        inputs = np.asarray(result.inputs, dtype=float).reshape(-1, self.scenario.system.m)
         if inputs.shape[0] >= steps and np.all(np.isfinite(inputs[:steps])):
             return inputs[:steps]
         lower, upper = ops.bounding_box(self.scenario.U)
