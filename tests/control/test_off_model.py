@@ -54,6 +54,7 @@ def test_a_dropped_measurement_applies_the_last_plan_one_more_step(drone, tmp_pa
     run = controller.run(RunOptions("uniform", 1, drop_measurements=(5,)))
     assert _after(run, "measurement_dropped") == [5]
     assert 5 not in run.trigger_times and run.trigger_times[1] == 6
+    controller.start(drone.x0)
     first_plan, _ = controller._plan(0, drone.x0, drone.normal_form.all_indices)
     np.testing.assert_allclose(run.inputs[:6], first_plan[:6])  # the t = 0 plan through t = 5
     np.testing.assert_allclose(reference.inputs[:5], first_plan[:5])

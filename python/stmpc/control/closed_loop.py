@@ -20,13 +20,14 @@ instant) or ``"open_loop"`` (solve once at 0, never observe again).
 
 from __future__ import annotations
 
-import time
-from dataclasses import dataclass
+import copy
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from stmpc.control.plant import sample_disturbances
+from stmpc.control.plant import LinearPlant
 from stmpc.control.results import Event, RunResult
+from stmpc.errors import StmpcError
 from stmpc.experiments.scenario import ControllerSettings, Scenario
 from stmpc.geometry import ops
 from stmpc.geometry.polytope import HPolytope
@@ -36,7 +37,6 @@ from stmpc.reach.belief import Belief, Piece, predict, refine
 from stmpc.reach.feasible_sets import FeasibleSets, load_or_compute
 from stmpc.reach.safe_backend import SafeBackend
 from stmpc.reach.task_geometry import TaskGeometry
-from stmpc.semantics.robustness import task_robustness
 from stmpc.trigger.procedure import TriggerContext, trigger_time
 
 MODES = ("self_triggered", "periodic", "open_loop")
@@ -60,26 +60,61 @@ class RunOptions:
     bias: tuple[float, ...] | None = None
     drop_measurements: tuple[int, ...] = ()
 
+
+@dataclass(frozen=True, eq=False)
+class Decision:
+    """What the controller decided at a measurement instant ``t``.
+
+    ``inputs`` ``(τ, m)``: apply ``inputs[k]`` at ``t + k``; measure again at ``next_t = t + τ``
+    (``next_t = T`` ends the task). ``reason``: why the interval stopped (the trigger
+    procedure's stop reason, ``"periodic"``, ``"open_loop"``, ``"infeasible"`` or
+    ``"measurement_dropped"``). ``events``: the events of this decision. ``remaining``: the
+    remaining set ``I`` the controller holds at ``t``. ``assumed``: at a measurement in no
+    predicted piece (DESIGN.md §3.4), what the controller assumed instead (else ``None``).
+    ``feasible``: whether ``inputs`` are a solution of Problem 1 (with the robust first step
+    when it is on).
+    """
+
+    t: int
+    inputs: np.ndarray
+    next_t: int
+    reason: str
+    events: tuple[Event, ...] = ()
+    remaining: tuple[int, ...] = ()
+    assumed: str | None = None
+    feasible: bool = True
+
     @property
-    def on_model(self) -> bool:
-        """Whether the plant is the model (disturbances in ``W``, every measurement arrives)."""
-        return self.scale == 1.0 and not self.bias and not self.drop_measurements
+    def tau(self) -> int:
+        """The trigger interval ``next_t − t``."""
+        return self.next_t - self.t
 
 
 class SelfTriggeredController:
-    """Algorithm 1 for one scenario and one set of controller settings.
+    """Algorithm 1 for one problem and one set of controller settings, step by step.
 
     Construction computes (or loads from the cache) the robust feasible sets and prepares the
-    set backend; :meth:`run` then simulates closed-loop runs.
+    set backend. :meth:`start` takes ``x_0`` and returns the first :class:`Decision`;
+    :meth:`measure` takes the measurement at the decision's ``next_t`` and returns the next one.
+    The controller never simulates the plant: :func:`stmpc.control.simulate.simulate` joins it
+    to a :class:`~stmpc.control.plant.Plant`, and :meth:`run` is that loop on the model.
+    ``mode`` chooses the baseline: ``"periodic"`` (observe and re-solve every instant) or
+    ``"open_loop"`` (solve once); see also :class:`PeriodicController` and
+    :class:`OpenLoopController`.
     """
 
     def __init__(self, scenario: Scenario, settings: ControllerSettings | None = None, *,
                  backend: str = "python", feasible_sets: FeasibleSets | None = None,
-                 cache_dir: str | None = None, mode: str = "self_triggered"):
+                 cache_dir: str | None = None, mode: str = "self_triggered",
+                 K: float | None = None, T_max: int | None = None):
         if mode not in MODES:
             raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
         self.scenario = scenario
-        self.settings = settings or scenario.controller
+        settings = settings or scenario.controller
+        if K is not None or T_max is not None:
+            settings = replace(settings, K=settings.K if K is None else float(K),
+                               T_max=settings.T_max if T_max is None else int(T_max))
+        self.settings = settings
         self.mode = mode
         self.form = scenario.normal_form
         self.geometry = TaskGeometry(self.form)
@@ -87,6 +122,7 @@ class SelfTriggeredController:
         if feasible_sets is None and needs_sets:
             feasible_sets = load_or_compute(scenario, cache_dir)
         self.feasible_sets = feasible_sets
+        self.backend_name = backend
         system = scenario.system
         self.backend = SafeBackend(make_backend(backend, system.A, system.B, scenario.W),
                                    system.A, system.B, scenario.W)
@@ -99,8 +135,117 @@ class SelfTriggeredController:
             solver=self.settings.solver, time_limit=self.settings.time_limit,
             gap=self.settings.gap,
         )
-        self._trace = _Trace()
         self._shrunk: dict[tuple[int, frozenset[int]], list[HPolytope]] = {}
+        self._state: _RunState | None = None
+
+    def fork(self) -> SelfTriggeredController:
+        """A controller sharing this one's feasible sets and caches, with its own run state
+        (so two runs can be interleaved)."""
+        twin = copy.copy(self)
+        system = self.scenario.system
+        twin.backend = SafeBackend(self.backend.inner, system.A, system.B, self.scenario.W)
+        if self.context is not None:
+            twin.context = replace(self.context, backend=twin.backend)
+        twin._state = None
+        return twin
+
+    # ----------------------------------------------------------------- the step-wise interface
+    def start(self, x0: np.ndarray) -> Decision:
+        """Begin a run at ``t = 0`` with the measurement ``x0``; returns the first decision."""
+        x0 = self._checked_state(0, x0)
+        self.backend.drain_faults()
+        self._state = _RunState(indices=self.form.all_indices)
+        return self._decide(0, x0)
+
+    def measure(self, t: int, x: np.ndarray | None) -> Decision:
+        """The measurement ``x`` at ``t`` (the last decision's ``next_t``); ``None`` when the
+        measurement was lost: the last plan is then applied one more step (event
+        ``measurement_dropped``). Returns the next decision."""
+        state = self._state
+        if state is None:
+            raise StmpcError("measure() before start(): call start(x0) first")
+        if t != state.next_t:
+            raise StmpcError(f"measurement at t = {t}, but the last decision asked for one at "
+                             f"t = {state.next_t}")
+        if t >= self.form.horizon:
+            raise StmpcError(f"the task ends at T = {self.form.horizon}; no decision at t = {t}")
+        if x is None:
+            return self._dropped(t)
+        return self._decide(t, self._checked_state(t, x))
+
+    def can_continue(self, t: int) -> bool:
+        """Whether a lost measurement at ``t`` can be bridged (the last plan and belief reach
+        past ``t``)."""
+        state = self._state
+        return (state is not None and state.belief is not None
+                and t - state.plan_start < len(state.planned))
+
+    def history(self) -> _Trace:
+        """What the current run recorded so far (triggers, events, solve times, reasons)."""
+        if self._state is None:
+            raise StmpcError("no run started")
+        return self._state.trace
+
+    def run(self, options: RunOptions | None = None) -> RunResult:
+        """Simulate one closed-loop run from ``x0`` over ``0..T`` on the model (a
+        :class:`~stmpc.control.plant.LinearPlant` under ``options``)."""
+        from stmpc.control.simulate import simulate
+
+        options = options or RunOptions(self.scenario.simulation.disturbance,
+                                        self.scenario.simulation.seed)
+        scenario = self.scenario
+        plant = LinearPlant(scenario.system, scenario.W, options.disturbance,
+                            horizon=self.form.horizon, scale=options.scale,
+                            bias=None if not options.bias else np.asarray(options.bias))
+        return simulate(self, plant, seed=options.seed,
+                        drop_measurements=options.drop_measurements)
+
+    def _checked_state(self, t: int, x: np.ndarray) -> np.ndarray:
+        x = np.asarray(x, dtype=float).reshape(-1)
+        n = self.scenario.system.n
+        if x.shape != (n,) or not np.all(np.isfinite(x)):
+            raise StmpcError(f"measurement at t = {t} must be {n} finite numbers "
+                             f"({', '.join(self.scenario.state_names)}), got {x!r}")
+        return x
+
+    def _decide(self, t: int, x: np.ndarray) -> Decision:
+        state = self._state
+        trace = state.trace
+        first_event = len(trace.events)
+        state.indices, state.belief = self._observe(t, x, state.indices, state.belief,
+                                                    state.observed)
+        planned, feasible = self._plan(t, x, state.indices)
+        state.planned, state.plan_start = planned, t
+        tau, state.belief = self._interval(t, x, state.indices, planned, feasible)
+        self._faults_to_events(t)
+        events = tuple(trace.events[first_event:])
+        assumed = next((e.detail for e in events if e.kind == "outside_belief"), None)
+        state.next_t = t + tau
+        return Decision(t, planned[:tau].copy(), t + tau, trace.reasons[-1], events,
+                        tuple(sorted(state.indices)), assumed, feasible)
+
+    def _dropped(self, t: int) -> Decision:
+        state = self._state
+        trace = state.trace
+        first_event = len(trace.events)
+        offset = t - state.plan_start
+        if state.belief is None or offset >= len(state.planned):
+            raise StmpcError(f"measurement at t = {t} lost, and there is no plan or belief to "
+                             "continue with")
+        trace.event(t, "measurement_dropped",
+                    "no measurement: the last plan is applied one more step")
+        u = state.planned[offset]
+        state.belief = predict(state.belief, t, u, self.backend, self.geometry,
+                               self.scenario.W, self.scenario.system.B,
+                               self.scenario.system.A) if self.context is not None else None
+        self._faults_to_events(t)
+        state.next_t = t + 1
+        return Decision(t, np.atleast_2d(u).copy(), t + 1, "measurement_dropped",
+                        tuple(trace.events[first_event:]), tuple(sorted(state.indices)))
+
+    def _faults_to_events(self, t: int) -> None:
+        for fault in self.backend.drain_faults():
+            self._state.trace.event(t, "numerical_fallback", fault)
 
     # ----------------------------------------------------------------- pieces of a step
     def robust_step_choices(self, t: int, x: np.ndarray, indices: frozenset[int]
@@ -143,69 +288,11 @@ class SelfTriggeredController:
                 indices = indices - self.form.expiring(indices, s)
         return indices
 
-    # ----------------------------------------------------------------- one run
-    def run(self, options: RunOptions | None = None) -> RunResult:
-        """Simulate one closed-loop run from ``x0`` over ``0..T``."""
-        options = options or RunOptions(self.scenario.simulation.disturbance,
-                                        self.scenario.simulation.seed)
-        start = time.perf_counter()
-        scenario, form = self.scenario, self.form
-        T, system = form.horizon, scenario.system
-        rng = np.random.default_rng(options.seed)
-        disturbances = options.scale * sample_disturbances(scenario.W, options.disturbance, T,
-                                                           rng)
-        if options.bias:
-            disturbances = disturbances + np.asarray(options.bias, dtype=float)
-        drops = set(options.drop_measurements) - {0}
-        x = np.asarray(scenario.x0, dtype=float)
-        states, inputs = [x], []
-        self._trace = _Trace()
-        trace = self._trace
-        self.backend.drain_faults()
-        indices = form.all_indices
-        belief: Belief | None = None
-        observed: dict[int, np.ndarray] = {}
-        planned, plan_start = np.zeros((0, system.m)), 0
-        t, tau = 0, 0
-        while t < T:
-            if t in drops and belief is not None and t - plan_start < len(planned):
-                trace.event(t, "measurement_dropped",
-                            "no measurement: the last plan is applied one more step")
-                u = planned[t - plan_start]
-                belief = predict(belief, t, u, self.backend, self.geometry, scenario.W,
-                                 system.B, system.A) if self.context is not None else None
-                tau = 1
-            else:
-                indices, belief = self._observe(t, x, indices, belief, observed, states)
-                planned, feasible = self._plan(t, x, indices)
-                plan_start = t
-                tau, belief = self._interval(t, x, indices, planned, feasible)
-            for k in range(tau):
-                u = planned[t + k - plan_start]
-                inputs.append(u)
-                x = system.step(x, u, disturbances[t + k])
-                states.append(x)
-            for fault in self.backend.drain_faults():
-                trace.event(t, "numerical_fallback", fault)
-            t += tau
-        states_arr = np.array(states)
-        inputs_arr = np.array(inputs).reshape(T, system.m)
-        rho = task_robustness(scenario.task, states_arr)
-        return RunResult(
-            seed=options.seed, mode=self.mode, states=states_arr, inputs=inputs_arr,
-            disturbances=disturbances, trigger_times=tuple(trace.triggers),
-            cost=scenario.cost.evaluate(inputs_arr), robustness=float(rho),
-            events=tuple(trace.events), plan_times=tuple(trace.plan_times),
-            trigger_compute=tuple(trace.trigger_compute), stop_reasons=tuple(trace.reasons),
-            remaining_sets=tuple(trace.remaining), wall_time=time.perf_counter() - start,
-        )
-
     def _observe(self, t: int, x: np.ndarray, indices: frozenset[int], belief: Belief | None,
-                 observed: dict[int, np.ndarray], states: list[np.ndarray]
-                 ) -> tuple[frozenset[int], Belief | None]:
+                 observed: dict[int, np.ndarray]) -> tuple[frozenset[int], Belief | None]:
         """Alg. 1 lines 3–4: observe ``x`` at ``t``, refine the belief, settle the remaining set
         (DESIGN.md §3.2, §3.4, §3.8)."""
-        trace = self._trace
+        trace = self._state.trace
         trace.triggers.append(t)
         observed[t] = x
         if belief is not None:
@@ -218,7 +305,8 @@ class SelfTriggeredController:
             else:
                 indices = piece.indices
         elif t > 0:  # periodic without a belief: every instant is observed
-            indices = self.form.update(indices, states[-2], t - 1)
+            indices = (self.form.update(indices, observed[t - 1], t - 1) if t - 1 in observed
+                       else self.remaining_from_history(observed, t))
         for i in self.lost_subtasks(t, x, indices):
             indices = indices - {i}
             trace.event(t, "violation", f"sub-task {i} can no longer be met")
@@ -229,7 +317,7 @@ class SelfTriggeredController:
         """Alg. 1 line 5: Problem 1 with the robust first step when enabled, and the fallbacks
         of DESIGN.md §3.3; returns the inputs to apply from ``t`` and whether they are a
         solution of Problem 1."""
-        settings, trace = self.settings, self._trace
+        settings, trace = self.settings, self._state.trace
         choices = ()
         if settings.robust_first_step and self.feasible_sets is not None:
             robust = self.robust_step_choices(t, x, indices)
@@ -264,7 +352,7 @@ class SelfTriggeredController:
     def _interval(self, t: int, x: np.ndarray, indices: frozenset[int], planned: np.ndarray,
                   feasible: bool) -> tuple[int, Belief | None]:
         """Alg. 1 line 6: ``τ`` and the predicted belief at ``t + τ`` for the current mode."""
-        T, trace = self.form.horizon, self._trace
+        T, trace = self.form.horizon, self._state.trace
         if self.mode == "open_loop":
             trace.reasons.append("open_loop")
             return T - t, None
@@ -286,6 +374,20 @@ class SelfTriggeredController:
         return result.tau, result.belief
 
 
+@dataclass
+class _RunState:
+    """The controller's memory within one run (what :meth:`SelfTriggeredController.measure`
+    needs from the decisions before)."""
+
+    indices: frozenset[int]
+    trace: _Trace = field(default_factory=lambda: _Trace())
+    belief: Belief | None = None
+    observed: dict[int, np.ndarray] = field(default_factory=dict)
+    planned: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    plan_start: int = 0
+    next_t: int = 0
+
+
 class _Trace:
     """What one run records as it goes (turned into a :class:`RunResult` at the end)."""
 
@@ -302,15 +404,25 @@ class _Trace:
         self.events.append(Event(t, kind, detail))
 
 
-def run_many(scenario: Scenario, seeds: list[int], *, settings: ControllerSettings | None = None,
-             disturbance: str = "uniform", mode: str = "self_triggered", backend: str = "python",
-             cache_dir: str | None = None, progress=None) -> list[RunResult]:
-    """Runs for each seed with one controller (feasible sets computed or loaded once)."""
-    controller = SelfTriggeredController(scenario, settings, backend=backend, mode=mode,
-                                         cache_dir=cache_dir)
-    out = []
-    for seed in seeds:
-        out.append(controller.run(RunOptions(disturbance, seed)))
-        if progress is not None:
-            progress(1)
-    return out
+class PeriodicController(SelfTriggeredController):
+    """The periodic baseline: observe and re-solve Problem 1 at every instant (``τ = 1``)."""
+
+    def __init__(self, scenario: Scenario, settings: ControllerSettings | None = None, **kw):
+        super().__init__(scenario, settings, mode="periodic", **kw)
+
+
+class OpenLoopController(SelfTriggeredController):
+    """The open-loop baseline: solve Problem 1 once at ``t = 0`` and never observe again."""
+
+    def __init__(self, scenario: Scenario, settings: ControllerSettings | None = None, **kw):
+        super().__init__(scenario, settings, mode="open_loop", **kw)
+
+
+def controller_for_mode(mode: str, scenario: Scenario, settings: ControllerSettings | None = None,
+                        **kw) -> SelfTriggeredController:
+    """The controller of ``mode`` (``self_triggered``, ``periodic`` or ``open_loop``)."""
+    classes = {"self_triggered": SelfTriggeredController, "periodic": PeriodicController,
+               "open_loop": OpenLoopController}
+    if mode not in classes:
+        raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
+    return classes[mode](scenario, settings, **kw)

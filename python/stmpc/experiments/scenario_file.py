@@ -678,3 +678,9 @@ def _format_vector(v: np.ndarray) -> str:
 def _format_row(row: np.ndarray, names: Sequence[str]) -> str:
     terms = [f"{c:g}*{n}" for c, n in zip(row, names, strict=True) if c != 0]
     return " + ".join(terms) if terms else "0"
+
+
+def load_problem(path: str | Path) -> Scenario:
+    """The problem (a :class:`~stmpc.experiments.scenario.Scenario`) described by the scenario
+    file at ``path``; the same as :func:`load_scenario`."""
+    return load_scenario(path)
