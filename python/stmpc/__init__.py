@@ -26,6 +26,11 @@ __version__ = "0.1.0"
 
 #: Lazily imported public names: name -> module.
 _LAZY = {
+    "Problem": "stmpc.problem",
+    "Box": "stmpc.problem",
+    "Polytope": "stmpc.problem",
+    "Quadratic": "stmpc.problem",
+    "L1": "stmpc.problem",
     "Scenario": "stmpc.experiments.scenario",
     "ControllerSettings": "stmpc.experiments.scenario",
     "load_problem": "stmpc.experiments.scenario_file",

@@ -9,16 +9,28 @@ import numpy as np
 
 @dataclass(frozen=True, eq=False)
 class LinearSystem:
-    """``x_{t+1} = A x_t + B u_t + w_t``; ``A`` is ``(n, n)``, ``B`` is ``(n, m)``."""
+    """``x_{t+1} = A x_t + B u_t + w_t``; ``A`` is ``(n, n)``, ``B`` is ``(n, m)``.
+
+    ``state_names`` / ``input_names`` are the names a task uses; when left out they are
+    ``x1..xn`` and ``u1..um``.
+    """
 
     A: np.ndarray
     B: np.ndarray
-    state_names: tuple[str, ...]
-    input_names: tuple[str, ...]
+    state_names: tuple[str, ...] = ()
+    input_names: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "A", np.atleast_2d(np.asarray(self.A, dtype=float)))
         object.__setattr__(self, "B", np.atleast_2d(np.asarray(self.B, dtype=float)))
+        if not self.state_names:
+            object.__setattr__(self, "state_names",
+                               tuple(f"x{i + 1}" for i in range(self.A.shape[0])))
+        if not self.input_names:
+            object.__setattr__(self, "input_names",
+                               tuple(f"u{j + 1}" for j in range(self.B.shape[1])))
+        object.__setattr__(self, "state_names", tuple(self.state_names))
+        object.__setattr__(self, "input_names", tuple(self.input_names))
         n, m = len(self.state_names), len(self.input_names)
         if self.A.shape != (n, n):
             raise ValueError(f"A must be {n}x{n} for states {self.state_names}, got {self.A.shape}")
