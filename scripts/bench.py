@@ -48,7 +48,7 @@ def _stats(times_s: list[float]) -> dict[str, float]:
 
 def bench_planner(args: argparse.Namespace) -> int:
     """Problem 1 at t = 0 on the drone: bnb vs SCIP (see the module docstring)."""
-    from stmpc.experiments.scenario_file import load_scenario
+    from stmpc.io.scenario_file import load_scenario
     from stmpc.planning import Planner, PlannerSettings
 
     scenario = load_scenario(args.scenario)
@@ -93,7 +93,7 @@ def _closed_loop_figures(path: Path, args: argparse.Namespace) -> dict[str, dict
     import time
 
     from stmpc.control.closed_loop import RunOptions, SelfTriggeredController
-    from stmpc.experiments.scenario_file import load_scenario
+    from stmpc.io.scenario_file import load_scenario
     from stmpc.reach.belief import Piece, predict
     from stmpc.reach.feasible_sets import compute_feasible_sets
 

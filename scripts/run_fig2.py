@@ -62,8 +62,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser().parse_args(argv)
     if args.runs < 1 or args.points < 2:
         raise SystemExit("need --runs >= 1 and --points >= 2")
-    from stmpc.experiments.scenario_file import load_scenario
     from stmpc.experiments.sweep import Cell, Sweep, run_sweep, summarize_cells
+    from stmpc.io.scenario_file import load_scenario
     from stmpc.plotting import plot_cost_vs_threshold
 
     scenario = load_scenario(args.scenario)

@@ -57,7 +57,7 @@ def table_sweep(scenario, runs: int, disturbance: str, seed: int = 0):
 def table_rows(summary: Sequence[Mapping[str, Any]], horizon: int) -> list[dict[str, Any]]:
     """Tidy rows (:data:`CSV_COLUMNS`): the 16 self-triggered cells in Table I order (robust
     first step on, then off), then the baselines by K (periodic, open loop)."""
-    from stmpc.experiments.results_io import parse_events
+    from stmpc.io.results_io import parse_events
 
     index = {(s["mode"], s["robust_first_step"], s["K"], s["T_max"]): s for s in summary}
     rows = []
@@ -196,8 +196,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser().parse_args(argv)
     if args.runs < 1:
         raise SystemExit("--runs must be >= 1")
-    from stmpc.experiments.scenario_file import load_scenario
     from stmpc.experiments.sweep import run_sweep, summarize_cells
+    from stmpc.io.scenario_file import load_scenario
 
     scenario = load_scenario(args.scenario)
     args.out.mkdir(parents=True, exist_ok=True)

@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from stmpc.experiments.scenario import Scenario
-from stmpc.experiments.scenario_file import load_scenario
+from stmpc.io.scenario_file import load_scenario
+from stmpc.problem.scenario import Scenario
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 

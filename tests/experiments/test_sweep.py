@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 
 from stmpc.control.closed_loop import RunOptions, SelfTriggeredController
-from stmpc.experiments.results_io import COLUMNS, ResultsStore, RunRecord
 from stmpc.experiments.sweep import (
     Cell,
     Sweep,
@@ -20,7 +19,8 @@ from stmpc.experiments.sweep import (
     summarize_cells,
     sweep_main,
 )
-from stmpc.reach.feasible_sets import load_or_compute
+from stmpc.io.cache import load_or_compute
+from stmpc.io.results_io import COLUMNS, ResultsStore, RunRecord
 
 DRONE_FILE = Path(__file__).resolve().parents[2] / "scenarios" / "drone.toml"
 TIMING_KEYS = ("wall_time", "plan_times", "trigger_compute_times")

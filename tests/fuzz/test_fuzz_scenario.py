@@ -5,8 +5,8 @@ Starting from the shipped scenarios (``scenarios/drone.toml``, ``scenarios/plana
 are replaced by junk of every type (NaN, ±inf, 10**400, strings, tables, booleans, dates, deep
 lists), keys deleted and added, arrays reshaped, sets made empty or unbounded, tasks given
 empty regions or enormous windows, and TOML text broken. Whatever comes in,
-:func:`~stmpc.experiments.scenario_file.scenario_from_dict` and
-:func:`~stmpc.experiments.scenario_file.load_scenario` return a :class:`Scenario` that passes an
+:func:`~stmpc.io.scenario_file.scenario_from_dict` and
+:func:`~stmpc.io.scenario_file.load_scenario` return a :class:`Scenario` that passes an
 independent check, or raise :class:`~stmpc.errors.ScenarioError` whose message starts with the
 key; nothing else escapes (no ValueError, OverflowError, RecursionError, numpy or SciPy
 error).
@@ -29,8 +29,8 @@ from hypothesis import strategies as st
 from scipy.optimize import linprog
 
 from stmpc.errors import ScenarioError
-from stmpc.experiments.scenario import Scenario
-from stmpc.experiments.scenario_file import load_scenario, scenario_from_dict, tomllib
+from stmpc.io.scenario_file import load_scenario, scenario_from_dict, tomllib
+from stmpc.problem.scenario import Scenario
 from stmpc.spec.normal_form import normalize
 from stmpc.spec.parser import parse_task
 from stmpc.spec.regions import region_of

@@ -15,8 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from stmpc.experiments.scenario import Scenario
-from stmpc.planning.cost import L1InputCost, QuadraticInputCost
+from stmpc.problem.cost import L1InputCost, QuadraticInputCost
+from stmpc.problem.scenario import Scenario
 from stmpc.spec.ast import And, Not, Or, Predicate, TrueFormula
 
 CONST_TOL = 1e-9

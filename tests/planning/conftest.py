@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from stmpc.experiments.scenario import Scenario
 from stmpc.geometry.polytope import HPolytope
+from stmpc.problem.scenario import Scenario
+from stmpc.problem.system import LinearSystem
 from stmpc.spec.ast import Always, Eventually, Interval, Predicate, Task, UntilPrime
 from stmpc.spec.ast import And as AndF
-from stmpc.systems.linear import LinearSystem
 
 
 def z_in(lo: float, hi: float) -> AndF:

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from stmpc.experiments.scenario import Scenario
 from stmpc.planning.result import PlanResult
+from stmpc.problem.scenario import Scenario
 from stmpc.semantics.robustness import remaining_robustness, remaining_robustness_offset
 
 

@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from stmpc.experiments.scenario import Scenario
 from stmpc.geometry.polytope import HPolytope
-from stmpc.planning.cost import QuadraticInputCost
+from stmpc.problem.cost import QuadraticInputCost
+from stmpc.problem.scenario import Scenario
+from stmpc.problem.system import LinearSystem
 from stmpc.spec.ast import (
     TRUE,
     Always,
@@ -20,7 +21,6 @@ from stmpc.spec.ast import (
     Until,
     UntilPrime,
 )
-from stmpc.systems.linear import LinearSystem
 
 
 def _predicate(rng: np.random.Generator, x0: np.ndarray, offset: tuple[float, float]

@@ -8,7 +8,7 @@ import numpy as np
 
 from stmpc.geometry.polytope import HPolytope
 from stmpc.planning.condensed import bounding_box, condense, row_range
-from stmpc.systems.linear import LinearSystem
+from stmpc.problem.system import LinearSystem
 
 
 def random_system(rng: np.random.Generator, n: int, m: int) -> LinearSystem:

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from stmpc.experiments.scenario_file import scenario_from_dict
+from stmpc.io.scenario_file import scenario_from_dict
 from stmpc.plotting.regions import RegionBox, first_state_interval, region_boxes
 from stmpc.spec.parser import parse_state_formula
 

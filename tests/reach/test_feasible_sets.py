@@ -10,7 +10,8 @@ import pytest
 
 from stmpc.control.plant import sample_disturbances
 from stmpc.geometry import ops
-from stmpc.reach.feasible_sets import FeasibleSets, load_or_compute
+from stmpc.io.cache import load_or_compute
+from stmpc.reach.feasible_sets import FeasibleSets
 from stmpc.reach.set_controller import one_step_input
 from stmpc.semantics.robustness import remaining_robustness
 

@@ -451,7 +451,7 @@ class TestAgainstThePythonBackend:
 @pytest.fixture(scope="module")
 def feasible_sets(tmp_path_factory):
     """``scenario -> FeasibleSets``, computed once per scenario into a temporary cache."""
-    from stmpc.reach.feasible_sets import load_or_compute
+    from stmpc.io.cache import load_or_compute
 
     cache = tmp_path_factory.mktemp("feasible")
     return lambda scenario: load_or_compute(scenario, cache)
@@ -462,7 +462,7 @@ def _compare_predictions(scenario, sets, t_s, x, inputs, seed, refinements=20):
     from stmpc.control.plant import sample_disturbances
     from stmpc.reach.belief import Piece, predict, refine
     from stmpc.reach.task_geometry import TaskGeometry
-    from stmpc.trigger.procedure import TriggerContext, is_determinate, is_safe
+    from stmpc.reach.trigger import TriggerContext, is_determinate, is_safe
 
     system, W, form = scenario.system, scenario.W, scenario.normal_form
     py, jl = _pair(system.A, system.B, W)
@@ -509,7 +509,7 @@ class TestScenarios:
     def test_drone_trigger_times_agree(self, drone, feasible_sets, K, T_max):
         from stmpc.planning import plan
         from stmpc.reach.task_geometry import TaskGeometry
-        from stmpc.trigger.procedure import TriggerContext, trigger_time
+        from stmpc.reach.trigger import TriggerContext, trigger_time
 
         form, system = drone.normal_form, drone.system
         sets = feasible_sets(drone)

@@ -19,9 +19,9 @@ from pathlib import Path
 import pytest
 
 from stmpc.errors import StmpcError
-from stmpc.experiments.results_io import KEY_COLUMNS, ResultsStore
 from stmpc.experiments.sweep import Sweep, run_sweep, sweep_main
-from stmpc.reach.feasible_sets import load_or_compute
+from stmpc.io.cache import load_or_compute
+from stmpc.io.results_io import KEY_COLUMNS, ResultsStore
 
 pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"),
                                 reason="reads worker processes from /proc")
@@ -214,7 +214,7 @@ def test_two_sweeps_filling_one_empty_cache_both_succeed(launch, tmp_path, refer
 
 
 def reference_scenario():
-    from stmpc.experiments.scenario_file import load_scenario
+    from stmpc.io.scenario_file import load_scenario
 
     return load_scenario(DRONE_FILE)
 

@@ -28,16 +28,17 @@ import numpy as np
 from stmpc.control.plant import LinearPlant
 from stmpc.control.results import Event, RunResult
 from stmpc.errors import StmpcError
-from stmpc.experiments.scenario import ControllerSettings, Scenario
 from stmpc.geometry import ops
 from stmpc.geometry.polytope import HPolytope
+from stmpc.io.cache import load_or_compute
 from stmpc.planning import PlannerSettings, plan
+from stmpc.problem.scenario import ControllerSettings, Scenario
 from stmpc.reach.backends import make_backend
 from stmpc.reach.belief import Belief, Piece, predict, refine
-from stmpc.reach.feasible_sets import FeasibleSets, load_or_compute
+from stmpc.reach.feasible_sets import FeasibleSets
 from stmpc.reach.safe_backend import SafeBackend
 from stmpc.reach.task_geometry import TaskGeometry
-from stmpc.trigger.procedure import TriggerContext, trigger_time
+from stmpc.reach.trigger import TriggerContext, trigger_time
 
 MODES = ("self_triggered", "periodic", "open_loop")
 

@@ -3,7 +3,7 @@
 A :class:`Sweep` is a list of :class:`Cell` s (one set of controller settings each) and a list of
 seeds; :func:`run_sweep` simulates every ``(cell, seed)`` with
 :class:`~stmpc.control.closed_loop.SelfTriggeredController` and returns one
-:class:`~stmpc.experiments.results_io.RunRecord` per run, sorted by key.
+:class:`~stmpc.io.results_io.RunRecord` per run, sorted by key.
 
 **Parallelism.** Runs go to a :class:`concurrent.futures.Executor` passed in (default a
 ``ProcessPoolExecutor`` with ``os.cpu_count()`` workers; ``workers=1`` runs in this process).
@@ -27,7 +27,7 @@ Ray works through a three-line adapter (``ObjectRef.future()`` is a
 The workers need ``stmpc`` importable; the executor passed in is not shut down.
 
 **Resuming.** With ``results=<prefix>`` every finished run is appended to ``<prefix>.csv`` and
-``<prefix>.jsonl`` (:class:`~stmpc.experiments.results_io.ResultsStore`: whole lines, fsync-ed,
+``<prefix>.jsonl`` (:class:`~stmpc.io.results_io.ResultsStore`: whole lines, fsync-ed,
 checksummed; a half-written trailing line ignored) and a restarted sweep skips every run whose
 key is already there. The key is scenario name, :func:`config_hash`, mode, robust first step,
 disturbance, K, T_max and seed.
@@ -80,16 +80,16 @@ from typing import Any
 
 import numpy as np
 
-from stmpc import argtypes
+from stmpc.cli import argtypes
 from stmpc.errors import StmpcError
-from stmpc.experiments.results_io import (
+from stmpc.io.results_io import (
     ResultsStore,
     RunKey,
     RunRecord,
     format_events,
     sort_records,
 )
-from stmpc.experiments.scenario import ControllerSettings, Scenario
+from stmpc.problem.scenario import ControllerSettings, Scenario
 
 MODES = ("self_triggered", "periodic", "open_loop")
 DISTURBANCES = ("uniform", "vertex", "zero")
@@ -498,7 +498,7 @@ def _simulate(scenario: Scenario, chash: str, keys: Mapping[RunKey, tuple[Cell, 
     if n_pending:
         sets = None
         if any(cell.needs_feasible_sets for cell in pending):
-            from stmpc.reach.feasible_sets import load_or_compute
+            from stmpc.io.cache import load_or_compute
 
             sets = load_or_compute(scenario, cache_dir)
         n_workers = max(1, int(workers or os.cpu_count() or 1))
@@ -711,7 +711,7 @@ def sweep_main(argv: Sequence[str] | None = None, *,
 
 def _sweep_command(args: argparse.Namespace, keys: set[RunKey]) -> int:
     """The body of :func:`sweep_main`; fills ``keys`` with the sweep's run keys first."""
-    from stmpc.experiments.scenario_file import load_scenario
+    from stmpc.io.scenario_file import load_scenario
 
     scenario = load_scenario(args.scenario)
     c, s = scenario.controller, scenario.simulation

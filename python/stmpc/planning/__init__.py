@@ -5,9 +5,9 @@ solver (the exact branch and bound over DAQP QPs, or SCIP) and :class:`PlanResul
 answer. Solvers are imported only when used.
 """
 
-from stmpc.planning.cost import Cost, L1InputCost, QuadraticInputCost
 from stmpc.planning.planner import Planner, plan, planner_for
 from stmpc.planning.result import PlannerSettings, PlanResult, PlanStatus
+from stmpc.problem.cost import Cost, L1InputCost, QuadraticInputCost
 
 __all__ = [
     "Cost",

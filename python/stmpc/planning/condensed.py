@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from stmpc.geometry.polytope import HPolytope
-from stmpc.systems.linear import LinearSystem
+from stmpc.problem.system import LinearSystem
 
 
 def bounding_box(poly: HPolytope) -> tuple[np.ndarray, np.ndarray]:

@@ -34,7 +34,6 @@ import numpy as np
 from stmpc.errors import SolverError
 from stmpc.planning.bnb import maximise_margin_bnb, solve_bnb
 from stmpc.planning.condensed import CondensedDynamics, condense
-from stmpc.planning.cost import QuadraticInputCost
 from stmpc.planning.encoding import encode_formula
 from stmpc.planning.instance import (
     MARGIN_CAP,
@@ -45,16 +44,17 @@ from stmpc.planning.instance import (
     instantiate,
 )
 from stmpc.planning.result import PlannerSettings, PlanResult
+from stmpc.problem.cost import QuadraticInputCost
 from stmpc.semantics.robustness import remaining_robustness, remaining_robustness_offset
 
-if TYPE_CHECKING:  # the scenario module imports stmpc.planning.cost
-    from stmpc.experiments.scenario import Scenario
+if TYPE_CHECKING:  # the scenario module imports stmpc.problem.cost
+    from stmpc.problem.scenario import Scenario
 
 _CACHE_LIMIT = 4096
 
 
 class Planner:
-    """Problem 1 for one :class:`~stmpc.experiments.scenario.Scenario`, with caches.
+    """Problem 1 for one :class:`~stmpc.problem.scenario.Scenario`, with caches.
 
     Thread-unsafe (the caches are plain dicts); one planner per scenario and thread.
     """

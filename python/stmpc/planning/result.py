@@ -16,7 +16,7 @@ class PlannerSettings:
 
     ``solver``: ``"bnb"`` (the exact branch and bound of :mod:`stmpc.planning.bnb`, needs a
     quadratic cost), ``"scip"`` (the big-M MIQP of :mod:`stmpc.planning.scip_adapter`, any
-    cost) or ``"auto"`` (bnb for a :class:`~stmpc.planning.cost.QuadraticInputCost`, scip
+    cost) or ``"auto"`` (bnb for a :class:`~stmpc.problem.cost.QuadraticInputCost`, scip
     otherwise). ``time_limit``: seconds for the whole call. ``gap``: relative optimality gap
     at which the search stops (a node is pruned when its bound is within ``gap`` of the
     incumbent). ``verbose``: let the solver print its log (SCIP only).

@@ -24,8 +24,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from stmpc.errors import SolverError
-from stmpc.planning.cost import Cost, L1InputCost, QuadraticInputCost
 from stmpc.planning.instance import Problem1Instance
+from stmpc.problem.cost import Cost, L1InputCost, QuadraticInputCost
 
 COEF_TOL = 1e-14
 """Coefficients smaller than this (in absolute value) are dropped from a row."""

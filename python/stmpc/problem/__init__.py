@@ -1,7 +1,7 @@
 """The problem: system, sets ``X``, ``U``, ``W``, task, cost and settings, built in Python.
 
 :func:`Problem` validates exactly as the scenario-file loader does (it goes through
-:func:`stmpc.experiments.scenario_file.scenario_from_dict`), so a problem written in Python and
+:func:`stmpc.io.scenario_file.scenario_from_dict`), so a problem written in Python and
 the same problem written in TOML are equal and get the same error messages.
 """
 

@@ -2,7 +2,7 @@
 :class:`Quadratic`, :class:`L1`.
 
 Each argument is turned into the entry of the scenario format it stands for (module docstring
-of :mod:`stmpc.experiments.scenario_file`) and the whole goes through the file loader's
+of :mod:`stmpc.io.scenario_file`) and the whole goes through the file loader's
 validation, so errors name the same dotted keys (``sets.W.upper``, ``task.spec``, …).
 """
 
@@ -16,7 +16,7 @@ import numpy as np
 
 from stmpc.errors import ScenarioError
 from stmpc.geometry.polytope import HPolytope
-from stmpc.systems.linear import LinearSystem
+from stmpc.problem.system import LinearSystem
 
 
 @dataclass(frozen=True)
@@ -76,17 +76,17 @@ def Problem(*, system: LinearSystem | tuple, X: SetLike, U: SetLike, W: SetLike,
             regions: Mapping[str, str] | None = None,
             controller: Mapping[str, Any] | None = None,
             simulation: Mapping[str, Any] | None = None):
-    """The :class:`~stmpc.experiments.scenario.Scenario` of ``x_{t+1} = A x + B u + w`` on
+    """The :class:`~stmpc.problem.scenario.Scenario` of ``x_{t+1} = A x + B u + w`` on
     ``X``, ``U``, ``W`` with the STL ``task`` (the task language of :mod:`stmpc.spec`) over
     ``0..horizon``.
 
-    ``system``: a :class:`~stmpc.systems.linear.LinearSystem` (its state and input names are
+    ``system``: a :class:`~stmpc.problem.system.LinearSystem` (its state and input names are
     the names the task uses) or a pair ``(A, B)`` (states then named ``x1..xn``, inputs
     ``u1..um``). ``controller`` and ``simulation``: the entries of those tables (``K``,
     ``T_max``, ``robust_first_step``, ``solver``, …; ``disturbance``, ``runs``, ``seed``).
     Raises :class:`~stmpc.errors.ScenarioError` exactly as the file loader does.
     """
-    from stmpc.experiments.scenario_file import scenario_from_dict
+    from stmpc.io.scenario_file import scenario_from_dict
 
     if isinstance(system, LinearSystem):
         A, B = system.A, system.B

@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from stmpc.io.cache import load_or_compute
 from stmpc.planning import plan
 from stmpc.reach.backends import make_backend
-from stmpc.reach.feasible_sets import load_or_compute
 from stmpc.reach.task_geometry import TaskGeometry
-from stmpc.trigger.procedure import TriggerContext, is_determinate, is_safe, trigger_time
+from stmpc.reach.trigger import TriggerContext, is_determinate, is_safe, trigger_time
 
 
 @pytest.fixture(scope="module")

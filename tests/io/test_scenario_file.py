@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from stmpc.errors import ScenarioError
-from stmpc.experiments.scenario_file import load_scenario, scenario_from_dict, tomllib
-from stmpc.planning.cost import L1InputCost, QuadraticInputCost
+from stmpc.io.scenario_file import load_scenario, scenario_from_dict, tomllib
+from stmpc.problem.cost import L1InputCost, QuadraticInputCost
 from stmpc.spec.parser import MAX_TIME
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"

@@ -1,6 +1,6 @@
 """A scenario: dynamics, sets, task, cost, controller and simulation settings (DESIGN.md §4).
 
-Scenarios are read from TOML by :func:`stmpc.experiments.scenario_file.load_scenario` or built
+Scenarios are read from TOML by :func:`stmpc.io.scenario_file.load_scenario` or built
 in Python with :class:`Scenario` directly. Nothing here is specific to any one scenario.
 """
 
@@ -15,10 +15,10 @@ from typing import Literal
 import numpy as np
 
 from stmpc.geometry.polytope import HPolytope
-from stmpc.planning.cost import Cost, QuadraticInputCost
+from stmpc.problem.cost import Cost, QuadraticInputCost
+from stmpc.problem.system import LinearSystem
 from stmpc.spec.ast import Task
 from stmpc.spec.normal_form import NormalForm, normalize
-from stmpc.systems.linear import LinearSystem
 
 DisturbanceModel = Literal["uniform", "vertex", "zero"]
 

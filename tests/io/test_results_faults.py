@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 from stmpc.errors import StmpcError
-from stmpc.experiments import results_io
-from stmpc.experiments.results_io import (
+from stmpc.io import results_io
+from stmpc.io.results_io import (
     COLUMNS,
     KEY_COLUMNS,
     ResultsStore,

@@ -9,7 +9,7 @@ import math
 import pytest
 
 from stmpc.errors import StmpcError
-from stmpc.experiments.results_io import (
+from stmpc.io.results_io import (
     COLUMNS,
     KEY_COLUMNS,
     ResultsStore,

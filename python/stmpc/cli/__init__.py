@@ -24,7 +24,8 @@ from typing import Any
 
 import numpy as np
 
-from stmpc import __version__, argtypes
+from stmpc import __version__
+from stmpc.cli import argtypes
 from stmpc.errors import StmpcError
 from stmpc.geometry.polytope import HPolytope
 
@@ -107,7 +108,7 @@ def _add_check_parser(subparsers: Any) -> None:
 
 
 def _cmd_check(args: argparse.Namespace) -> int:
-    from stmpc.experiments.scenario_file import load_scenario
+    from stmpc.io.scenario_file import load_scenario
 
     scenario = load_scenario(args.scenario)
     print(format_summary(scenario, str(args.scenario)))
@@ -121,7 +122,7 @@ def _cmd_check(args: argparse.Namespace) -> int:
 
 
 def format_summary(scenario: Any, source: str = "") -> str:
-    """A human summary of a :class:`~stmpc.experiments.scenario.Scenario` (``stmpc check``)."""
+    """A human summary of a :class:`~stmpc.problem.scenario.Scenario` (``stmpc check``)."""
     from stmpc.spec.printing import format_state_formula
 
     system, form = scenario.system, scenario.normal_form
@@ -198,7 +199,7 @@ def _add_plan_parser(subparsers: Any) -> None:
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
-    from stmpc.experiments.scenario_file import load_scenario
+    from stmpc.io.scenario_file import load_scenario
 
     scenario = load_scenario(args.scenario)
     from stmpc.planning import PlannerSettings, plan
@@ -357,7 +358,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     from stmpc.control.closed_loop import RunOptions, SelfTriggeredController
     from stmpc.control.results import summarize
-    from stmpc.experiments.scenario_file import load_scenario
+    from stmpc.io.scenario_file import load_scenario
 
     scenario = load_scenario(args.scenario)
     controller_settings = replace(
@@ -403,7 +404,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         "summary": summary,
     }
     if args.out is not None:
-        from stmpc.reach.feasible_sets import write_atomic
+        from stmpc.io.atomic import write_atomic
 
         write_atomic(args.out, json.dumps(_json_value(document), indent=1).encode())
     print(format_run_summary(scenario, document))
@@ -455,7 +456,7 @@ def _add_plot_parser(subparsers: Any) -> None:
 
 
 def _cmd_plot(args: argparse.Namespace) -> int:
-    from stmpc.experiments.scenario_file import scenario_from_dict
+    from stmpc.io.scenario_file import scenario_from_dict
     from stmpc.plotting import plot_trajectories
 
     try:

@@ -463,9 +463,9 @@ def sort_records(records: Iterable[RunRecord]) -> list[RunRecord]:
 
 def write_records_csv(path: str | Path, records: Iterable[RunRecord]) -> None:
     """Write records (sorted by key) as a standalone CSV with the :data:`COLUMNS` header,
-    atomically (:func:`stmpc.reach.feasible_sets.write_atomic`: the old file or the whole new
+    atomically (:func:`stmpc.io.atomic.write_atomic`: the old file or the whole new
     one, whenever the process stops)."""
-    from stmpc.reach.feasible_sets import write_atomic
+    from stmpc.io.atomic import write_atomic
 
     text = _csv_line(COLUMNS) + "".join(_csv_line(r.to_row()) for r in sort_records(records))
     write_atomic(Path(path), text.encode("utf-8"))

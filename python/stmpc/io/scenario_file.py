@@ -1,4 +1,4 @@
-"""Scenario files: TOML in, a validated :class:`~stmpc.experiments.scenario.Scenario` out.
+"""Scenario files: TOML in, a validated :class:`~stmpc.problem.scenario.Scenario` out.
 
 The format (every table and key below; ``#`` marks optional entries)::
 
@@ -74,15 +74,15 @@ from typing import Any
 import numpy as np
 
 from stmpc.errors import ScenarioError, SolverError, SpecError
-from stmpc.experiments.scenario import ControllerSettings, Scenario, SimulationSettings
 from stmpc.geometry.polytope import HPolytope
-from stmpc.planning.cost import Cost, L1InputCost, QuadraticInputCost
+from stmpc.problem.cost import Cost, L1InputCost, QuadraticInputCost
+from stmpc.problem.scenario import ControllerSettings, Scenario, SimulationSettings
+from stmpc.problem.system import LinearSystem
 from stmpc.spec.ast import StateFormula, Task
 from stmpc.spec.builder import NON_FINITE_WORDS, RESERVED_WORDS
 from stmpc.spec.parser import MAX_TIME
 from stmpc.spec.printing import format_state_formula, format_temporal
 from stmpc.spec.regions import region_of
-from stmpc.systems.linear import LinearSystem
 
 #: Words of the task language that cannot name a state (or an input).
 TASK_KEYWORDS = RESERVED_WORDS | NON_FINITE_WORDS
@@ -681,6 +681,6 @@ def _format_row(row: np.ndarray, names: Sequence[str]) -> str:
 
 
 def load_problem(path: str | Path) -> Scenario:
-    """The problem (a :class:`~stmpc.experiments.scenario.Scenario`) described by the scenario
+    """The problem (a :class:`~stmpc.problem.scenario.Scenario`) described by the scenario
     file at ``path``; the same as :func:`load_scenario`."""
     return load_scenario(path)

@@ -17,8 +17,9 @@ from pathlib import Path
 
 import pytest
 
-from stmpc.reach import feasible_sets
-from stmpc.reach.feasible_sets import _checksum, load_or_compute, write_atomic
+from stmpc.io import atomic
+from stmpc.io.atomic import write_atomic
+from stmpc.io.cache import _checksum, load_or_compute
 
 DRONE_FILE = Path(__file__).resolve().parents[2] / "scenarios" / "drone.toml"
 
@@ -113,7 +114,7 @@ def test_an_interrupted_write_keeps_the_old_file_and_no_temp_file(tmp_path, monk
     def interrupted(fd):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(feasible_sets.os, "fsync", interrupted)
+    monkeypatch.setattr(atomic.os, "fsync", interrupted)
     with pytest.raises(KeyboardInterrupt):
         write_atomic(path, b"new" * 1000)
     monkeypatch.undo()
@@ -130,7 +131,7 @@ def _current_umask() -> int:
 WRITER = textwrap.dedent("""
     import sys
     from pathlib import Path
-    from stmpc.reach.feasible_sets import write_atomic
+    from stmpc.io.atomic import write_atomic
     path, fill, size, count = sys.argv[1:]
     for i in range(int(count)):
         write_atomic(Path(path), fill.encode() * int(size))
@@ -159,8 +160,8 @@ def test_racing_writers_never_show_a_reader_a_partial_file(tmp_path):
 LOADER = textwrap.dedent("""
     import hashlib, json, sys, time
     from pathlib import Path
-    from stmpc.experiments.scenario_file import load_scenario
-    from stmpc.reach.feasible_sets import load_or_compute
+    from stmpc.io.scenario_file import load_scenario
+    from stmpc.io.cache import load_or_compute
     scenario = load_scenario(sys.argv[1])
     go = Path(sys.argv[3])
     while not go.exists():

@@ -1,0 +1,2 @@
+"""Reading and writing what outlives a process: scenario files, the feasible-set cache with
+atomic writes and locks, and the results store."""
