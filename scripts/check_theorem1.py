@@ -35,7 +35,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def main(argv: list[str] | None = None) -> int:
     """Run the sweep, print and write the table, check the claims."""
-    from stmpc.experiments.sweep import Sweep, run_sweep
+    from stmpc.experiments.grid import Sweep
+    from stmpc.experiments.sweep import run_sweep
     from stmpc.io.scenario_file import load_scenario
 
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],

@@ -113,7 +113,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser().parse_args(argv)
     if args.candidates < 2:
         raise SystemExit("--candidates must be >= 2")
-    from stmpc.experiments.sweep import Cell, Sweep, run_sweep
+    from stmpc.experiments.grid import Cell, Sweep
+    from stmpc.experiments.sweep import run_sweep
     from stmpc.io.scenario_file import load_scenario
     from stmpc.plotting import plot_trajectories
     from stmpc.plotting.trajectory import region_label

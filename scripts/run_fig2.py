@@ -62,7 +62,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser().parse_args(argv)
     if args.runs < 1 or args.points < 2:
         raise SystemExit("need --runs >= 1 and --points >= 2")
-    from stmpc.experiments.sweep import Cell, Sweep, run_sweep, summarize_cells
+    from stmpc.experiments.grid import Cell, Sweep
+    from stmpc.experiments.summary import summarize_cells
+    from stmpc.experiments.sweep import run_sweep
     from stmpc.io.scenario_file import load_scenario
     from stmpc.plotting import plot_cost_vs_threshold
 

@@ -43,7 +43,7 @@ CSV_COLUMNS = ("controller", "robust_first_step", "T_max", "K", "runs", "tau_pap
 
 def table_sweep(scenario, runs: int, disturbance: str, seed: int = 0):
     """The :class:`~stmpc.experiments.sweep.Sweep` of Table I and its baselines."""
-    from stmpc.experiments.sweep import Cell, Sweep
+    from stmpc.experiments.grid import Cell, Sweep
 
     robust = scenario.controller.robust_first_step
     cells = [Cell(K, T_max, "self_triggered", mode, disturbance)
@@ -196,7 +196,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser().parse_args(argv)
     if args.runs < 1:
         raise SystemExit("--runs must be >= 1")
-    from stmpc.experiments.sweep import run_sweep, summarize_cells
+    from stmpc.experiments.summary import summarize_cells
+    from stmpc.experiments.sweep import run_sweep
     from stmpc.io.scenario_file import load_scenario
 
     scenario = load_scenario(args.scenario)

@@ -10,15 +10,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from stmpc.cli.sweep import sweep_main
 from stmpc.control.closed_loop import RunOptions, SelfTriggeredController
-from stmpc.experiments.sweep import (
-    Cell,
-    Sweep,
-    config_hash,
-    run_sweep,
-    summarize_cells,
-    sweep_main,
-)
+from stmpc.experiments.grid import Cell, Sweep, config_hash
+from stmpc.experiments.summary import summarize_cells
+from stmpc.experiments.sweep import run_sweep
 from stmpc.io.cache import load_or_compute
 from stmpc.io.results_io import COLUMNS, ResultsStore, RunRecord
 

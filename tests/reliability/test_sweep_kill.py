@@ -18,8 +18,10 @@ from pathlib import Path
 
 import pytest
 
+from stmpc.cli.sweep import sweep_main
 from stmpc.errors import StmpcError
-from stmpc.experiments.sweep import Sweep, run_sweep, sweep_main
+from stmpc.experiments.grid import Sweep
+from stmpc.experiments.sweep import run_sweep
 from stmpc.io.cache import load_or_compute
 from stmpc.io.results_io import KEY_COLUMNS, ResultsStore
 

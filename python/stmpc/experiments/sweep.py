@@ -49,13 +49,10 @@ are identical bit for bit whatever the executor, the number of workers or the ch
 Records are sorted by key before anything is summarised.
 """
 
+
 from __future__ import annotations
 
-import argparse
 import contextlib
-import hashlib
-import itertools
-import json
 import math
 import os
 import signal
@@ -65,7 +62,7 @@ import time
 import traceback
 import warnings
 from collections import OrderedDict
-from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping
 from concurrent.futures import (
     BrokenExecutor,
     Executor,
@@ -74,14 +71,11 @@ from concurrent.futures import (
     as_completed,
     wait,
 )
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from stmpc.cli import argtypes
-from stmpc.errors import StmpcError
+from stmpc.experiments.grid import Cell, Sweep, config_hash, run_key
 from stmpc.io.results_io import (
     ResultsStore,
     RunKey,
@@ -89,101 +83,12 @@ from stmpc.io.results_io import (
     format_events,
     sort_records,
 )
-from stmpc.problem.scenario import ControllerSettings, Scenario
+from stmpc.problem.scenario import Scenario
 
-MODES = ("self_triggered", "periodic", "open_loop")
-DISTURBANCES = ("uniform", "vertex", "zero")
-
-
-# --------------------------------------------------------------------------- what to run
-@dataclass(frozen=True)
-class Cell:
-    """One set of controller settings of a sweep: ``mode``, ``robust_first_step`` (DESIGN.md
-    §3.7), disturbance model, threshold ``K`` and largest trigger interval ``T_max``."""
-
-    K: float
-    T_max: int
-    mode: str = "self_triggered"
-    robust_first_step: bool = True
-    disturbance: str = "uniform"
-
-    def __post_init__(self) -> None:
-        if self.mode not in MODES:
-            raise StmpcError(f"mode must be one of {', '.join(MODES)}, got {self.mode!r}")
-        if self.disturbance not in DISTURBANCES:
-            raise StmpcError(f"disturbance must be one of {', '.join(DISTURBANCES)}, "
-                             f"got {self.disturbance!r}")
-        if not (math.isfinite(self.K) and self.K >= 0):
-            raise StmpcError(f"K must be a finite number >= 0, got {self.K!r}")
-        if int(self.T_max) != self.T_max or self.T_max < 1:
-            raise StmpcError(f"T_max must be an integer >= 1, got {self.T_max!r}")
-        object.__setattr__(self, "K", float(self.K))
-        object.__setattr__(self, "T_max", int(self.T_max))
-
-    def settings(self, base: ControllerSettings) -> ControllerSettings:
-        """``base`` with this cell's ``K``, ``T_max`` and ``robust_first_step``."""
-        return replace(base, K=self.K, T_max=self.T_max,
-                       robust_first_step=self.robust_first_step)
-
-    @property
-    def needs_feasible_sets(self) -> bool:
-        """Whether the controller of this cell uses the robust feasible sets."""
-        return self.mode == "self_triggered" or self.robust_first_step
+__all__ = ["Cell", "RunFailure", "Sweep", "SweepOutcome", "config_hash", "record_of", "run_key",
+           "run_sweep"]
 
 
-@dataclass(frozen=True)
-class Sweep:
-    """The runs of a sweep: every cell of ``cells`` with every seed of ``seeds``."""
-
-    cells: tuple[Cell, ...]
-    seeds: tuple[int, ...]
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "cells", tuple(dict.fromkeys(self.cells)))
-        object.__setattr__(self, "seeds", tuple(dict.fromkeys(int(s) for s in self.seeds)))
-
-    @classmethod
-    def grid(cls, K: Iterable[float], T_max: Iterable[int], seeds: Iterable[int], *,
-             modes: Iterable[str] = ("self_triggered",),
-             robust_first_step: Iterable[bool] = (True,),
-             disturbances: Iterable[str] = ("uniform",)) -> Sweep:
-        """The full product ``modes × robust_first_step × disturbances × T_max × K``."""
-        cells = tuple(
-            Cell(k, tm, mode, robust, dist)
-            for mode, robust, dist, tm, k in itertools.product(
-                tuple(modes), tuple(robust_first_step), tuple(disturbances), tuple(T_max),
-                tuple(K))
-        )
-        return cls(cells, tuple(seeds))
-
-    def __len__(self) -> int:
-        return len(self.cells) * len(self.seeds)
-
-
-def config_hash(scenario: Scenario) -> str:
-    """First 16 hex digits of a SHA-256 of everything a run depends on besides its key:
-    :meth:`Scenario.model_hash` (dynamics, sets, task, horizon), ``x0``, the cost and the
-    solver settings (``solver``, ``time_limit``, ``gap``)."""
-    cost = scenario.cost
-    weight = getattr(cost, "R", None) if cost.kind == "quadratic" else getattr(cost, "weights",
-                                                                                None)
-    c = scenario.controller
-    payload = {
-        "model": scenario.model_hash(),
-        "x0": np.asarray(scenario.x0, dtype=float).tolist(),
-        "cost": [cost.kind, None if weight is None else np.asarray(weight).tolist()],
-        "solver": [c.solver, c.time_limit, c.gap],
-    }
-    return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()[:16]
-
-
-def run_key(scenario_name: str, chash: str, cell: Cell, seed: int) -> RunKey:
-    """The resume key of one run (in the order of ``results_io.KEY_COLUMNS``)."""
-    return (scenario_name, chash, cell.mode, cell.robust_first_step, cell.disturbance, cell.K,
-            cell.T_max, int(seed))
-
-
-# --------------------------------------------------------------------------- results
 @dataclass(frozen=True)
 class RunFailure:
     """A run that raised: its key and the traceback text. It is not written, so a resumed
@@ -549,196 +454,3 @@ def _progress_bar(total: int, resumed: int, progress: bool | None):
 
     return tqdm(total=total, desc=f"runs ({resumed} resumed)" if resumed else "runs",
                 unit="run", file=sys.stderr, dynamic_ncols=True)
-
-
-# --------------------------------------------------------------------------- summaries
-CELL_COLUMNS = ("mode", "robust_first_step", "disturbance", "K", "T_max")
-
-
-def summarize_cells(records: Iterable[RunRecord]) -> list[dict[str, Any]]:
-    """Per cell (the :data:`CELL_COLUMNS` of the records), over its runs sorted by seed
-    (cells ordered by mode, robust first step on before off, disturbance, T_max, K):
-
-    ``runs``; ``mean_interval`` τ̄ — the mean over runs of each run's mean trigger interval
-    (DESIGN.md §4, Table I); ``samples`` mean observations per run; ``mean_cost`` and
-    ``std_cost`` (population std); ``satisfaction_rate``; ``min_robustness``; ``events``
-    counts by kind over all runs (``"kind:n;…"``); ``runs_with_infeasible``.
-    """
-    groups: dict[tuple, list[RunRecord]] = {}
-    for record in sort_records(records):
-        groups.setdefault(tuple(getattr(record, c) for c in CELL_COLUMNS), []).append(record)
-    def order(item: tuple[tuple, list[RunRecord]]) -> tuple:
-        mode, robust, disturbance, K, T_max = item[0]
-        rank = MODES.index(mode) if mode in MODES else len(MODES)
-        return (rank, mode, not robust, disturbance, T_max, K)
-
-    out = []
-    for cell, group in sorted(groups.items(), key=order):
-        events = [kind for r in group for kind, n in r.event_counts.items() for _ in range(n)]
-        costs = np.array([r.cost for r in group])
-        out.append({
-            **dict(zip(CELL_COLUMNS, cell, strict=True)),
-            "runs": len(group),
-            "mean_interval": float(np.mean([r.mean_interval for r in group])),
-            "samples": float(np.mean([r.samples for r in group])),
-            "mean_cost": float(np.mean(costs)),
-            "std_cost": float(np.std(costs)),
-            "satisfaction_rate": float(np.mean([r.satisfied for r in group])),
-            "min_robustness": float(np.min([r.robustness for r in group])),
-            "events": format_events(events),
-            "runs_with_infeasible": sum("infeasible" in r.event_counts for r in group),
-        })
-    return out
-
-
-def format_summary_table(summary: Sequence[Mapping[str, Any]]) -> str:
-    """A Markdown table of :func:`summarize_cells` rows."""
-    header = ["mode", "robust 1st step", "disturbance", "T_max", "K", "runs", "τ̄", "samples",
-              "mean cost", "std cost", "satisfied", "events"]
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    for row in summary:
-        cells = [row["mode"], "on" if row["robust_first_step"] else "off", row["disturbance"],
-                 str(row["T_max"]), f"{row['K']:g}", str(row["runs"]),
-                 f"{row['mean_interval']:.2f}", f"{row['samples']:.2f}",
-                 f"{row['mean_cost']:.4f}", f"{row['std_cost']:.4f}",
-                 f"{100 * row['satisfaction_rate']:.0f}%", row["events"] or "-"]
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines)
-
-
-# --------------------------------------------------------------------------- command line
-_THRESHOLDS = argtypes.comma_list(argtypes.nonnegative, "numbers >= 0")
-_TRIGGER_BOUNDS = argtypes.comma_list(argtypes.positive_int, "whole numbers >= 1")
-
-
-def sweep_parser(parser: argparse.ArgumentParser | None = None) -> argparse.ArgumentParser:
-    """The arguments of ``stmpc sweep`` (added to ``parser`` when given)."""
-    parser = parser or argparse.ArgumentParser(
-        prog="stmpc sweep", description="Closed-loop runs over K x T_max x seeds, resumable.",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-        epilog="examples:\n"
-               "  stmpc sweep scenarios/drone.toml --K 0.001,0.05,0.3 --T-max 5,10 --runs 20 "
-               "--out results/sweep\n"
-               "  stmpc sweep scenarios/drone.toml --mode periodic --robust-first-step off",
-    )
-    parser.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="scenario file")
-    parser.add_argument("--K", type=_THRESHOLDS, default=None,
-                        help="thresholds, comma separated (default: controller.K)")
-    parser.add_argument("--T-max", type=_TRIGGER_BOUNDS, default=None, dest="T_max",
-                        help="largest trigger intervals, comma separated (default: "
-                             "controller.T_max)")
-    parser.add_argument("--runs", type=argtypes.nonnegative_int, default=None,
-                        help="seeds per cell (default: simulation.runs)")
-    parser.add_argument("--seed", type=argtypes.nonnegative_int, default=None,
-                        help="first seed; runs use seed, seed+1, ... (default: simulation.seed)")
-    parser.add_argument("--mode", type=argtypes.choice_list(MODES), default=["self_triggered"],
-                        help="self_triggered, periodic, open_loop (comma separated; T_max "
-                             "does not change periodic and open-loop runs)")
-    parser.add_argument("--disturbance", type=argtypes.choice_list(DISTURBANCES), default=None,
-                        help="uniform, vertex, zero (comma separated; default: "
-                             "simulation.disturbance)")
-    parser.add_argument("--robust-first-step", choices=("on", "off", "both"), default=None,
-                        help="DESIGN.md §3.7 constraint (default: controller setting)")
-    parser.add_argument("--out", type=Path, default=None, metavar="PREFIX",
-                        help="results files PREFIX.csv / PREFIX.jsonl (resumed when present)")
-    parser.add_argument("--backend", choices=("python", "julia"), default="python",
-                        help="set backend for beliefs and checks (default python)")
-    parser.add_argument("--workers", type=int, default=None,
-                        help="worker processes (default: all cores; 1 = this process)")
-    parser.add_argument("--cache-dir", type=Path, default=None,
-                        help="feasible-set cache (default: $STMPC_CACHE_DIR or ~/.cache/stmpc)")
-    parser.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
-                        help="progress bar (default: when stderr is a terminal)")
-    parser.add_argument("--json", action="store_true", help="print the per-cell summary as JSON")
-    return parser
-
-
-class _Terminated(KeyboardInterrupt):
-    """SIGTERM, taken like Ctrl-C by ``stmpc sweep`` (same clean stop, exit code 143)."""
-
-    signum = signal.SIGTERM
-
-
-def _raise_terminated(signum: int, frame: object) -> None:
-    raise _Terminated
-
-
-@contextlib.contextmanager
-def _sigterm_as_interrupt() -> Iterator[None]:
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    previous = signal.signal(signal.SIGTERM, _raise_terminated)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-
-
-def _kept_runs(out: Path | None, keys: set[RunKey]) -> int:
-    """How many runs of ``keys`` the results files at ``out`` hold (quietly)."""
-    if out is None or not keys:
-        return 0
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        try:
-            return sum(key in keys for key in ResultsStore(out).records())
-        except (StmpcError, OSError):
-            return 0
-
-
-def sweep_main(argv: Sequence[str] | None = None, *,
-               args: argparse.Namespace | None = None) -> int:
-    """``stmpc sweep``: run the sweep, print the per-cell summary; exit code 0, 1 when some
-    run failed (its traceback on stderr), 130 on Ctrl-C and 143 on SIGTERM (the finished runs
-    are kept; one line on stderr says how many)."""
-    if args is None:
-        args = sweep_parser().parse_args(argv)
-    keys: set[RunKey] = set()
-    try:
-        with _sigterm_as_interrupt():
-            return _sweep_command(args, keys)
-    except KeyboardInterrupt as exc:
-        signum = int(getattr(exc, "signum", signal.SIGINT))
-        if args.out is None:
-            print("interrupted; no results path (--out) was given, so no runs were kept",
-                  file=sys.stderr)
-        else:
-            print(f"interrupted; {_kept_runs(args.out, keys)} runs kept, resume with the same "
-                  "command", file=sys.stderr)
-        return 128 + signum
-
-
-def _sweep_command(args: argparse.Namespace, keys: set[RunKey]) -> int:
-    """The body of :func:`sweep_main`; fills ``keys`` with the sweep's run keys first."""
-    from stmpc.io.scenario_file import load_scenario
-
-    scenario = load_scenario(args.scenario)
-    c, s = scenario.controller, scenario.simulation
-    robust = {"on": (True,), "off": (False,), "both": (True, False),
-              None: (c.robust_first_step,)}[args.robust_first_step]
-    runs = s.runs if args.runs is None else args.runs
-    first = s.seed if args.seed is None else args.seed
-    sweep = Sweep.grid(args.K or [c.K], args.T_max or [c.T_max], range(first, first + runs),
-                       modes=args.mode, robust_first_step=robust,
-                       disturbances=args.disturbance or [s.disturbance])
-    chash = config_hash(scenario)
-    keys.update(run_key(scenario.name, chash, cell, seed)
-                for cell in sweep.cells for seed in sweep.seeds)
-    outcome = run_sweep(scenario, sweep, results=args.out, workers=args.workers,
-                        progress=args.progress, cache_dir=args.cache_dir,
-                        backend=getattr(args, "backend", "python"))
-    summary = summarize_cells(outcome.records)
-    if args.json:
-        print(json.dumps({"summary": summary, "computed": outcome.computed,
-                          "resumed": outcome.resumed, "failed": len(outcome.failures),
-                          "wall_time": outcome.wall_time, "cpu_time": outcome.cpu_time},
-                         indent=2))
-    else:
-        print(format_summary_table(summary))
-        print(f"\n{outcome.computed} runs simulated, {outcome.resumed} resumed, "
-              f"{len(outcome.failures)} failed, wall time {outcome.wall_time:.2f} s, "
-              f"{outcome.cpu_time:.2f} s CPU in the workers")
-    for failure in outcome.failures:
-        print(f"run {failure.key} failed:\n{failure.error}", file=sys.stderr)
-    return 1 if outcome.failures else 0

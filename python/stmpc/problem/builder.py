@@ -2,7 +2,7 @@
 :class:`Quadratic`, :class:`L1`.
 
 Each argument is turned into the entry of the scenario format it stands for (module docstring
-of :mod:`stmpc.io.scenario_file`) and the whole goes through the file loader's
+of :mod:`stmpc.problem.validation`) and the whole goes through the file loader's
 validation, so errors name the same dotted keys (``sets.W.upper``, ``task.spec``, …).
 """
 
@@ -86,7 +86,7 @@ def Problem(*, system: LinearSystem | tuple, X: SetLike, U: SetLike, W: SetLike,
     ``T_max``, ``robust_first_step``, ``solver``, …; ``disturbance``, ``runs``, ``seed``).
     Raises :class:`~stmpc.errors.ScenarioError` exactly as the file loader does.
     """
-    from stmpc.io.scenario_file import scenario_from_dict
+    from stmpc.problem.validation import scenario_from_dict
 
     if isinstance(system, LinearSystem):
         A, B = system.A, system.B
