@@ -11,7 +11,12 @@ of polytopes is passed row-stacked, `A_all = [A_1; A_2; …]`, `b_all = [b_1; b_
 
 Soundness (DESIGN.md §3): predictions are exact (an outer approximation); on doubt
 `is_covered_hrep` answers `false` ("not safe") and `has_interior_hrep` answers `true`
-("overlap"), so a numerical failure can only shorten a trigger interval.
+("overlap"), so a numerical failure can only shorten a trigger interval. Zero rows `0·x ≤ c`
+are accepted everywhere: dropped when `c ≥ 0`, the empty set when `c < 0` (`_nonzero_rows`).
+Every LP is solved by HiGHS (`_lp_solver`), LazySets' own included.
+
+Written against LazySets 3 to 7 (checked against the source of 5.3, 6.0, 6.1 and 7.0); it has
+never been run in this project, which cannot install Julia (docs/julia.md).
 """
 module STMPCReach
 
@@ -25,10 +30,15 @@ using LazySets:
     tosimplehrep,
     translate,
     ρ
-# Loaded for LazySets, not called here: its concrete Minkowski sum of two `HPolytope`s
-# projects a lifted polyhedron with Polyhedra.jl and CDDLib (`_minkowski_sum_hrep_preprocess`
-# requires both, and CDDLib supplies the default backend through LazySets' CDDLib extension),
-# and its linear map of an `HPolytope` by a singular matrix goes through Polyhedra's vertices.
+# Loaded for LazySets, not called here. Its concrete Minkowski sum of two `HPolytope`s projects
+# a lifted polyhedron with Polyhedra.jl and CDDLib (`_minkowski_sum_hrep_preprocess`), and its
+# linear map of an `HPolytope` by a singular (or badly conditioned) square matrix eliminates
+# variables the same way (`LinearMapElimination`: Polyhedra's `eliminate` with CDDLib's block
+# elimination), not through vertices. How LazySets picks the two up differs by version: up to
+# 6.x through Requires (`@require Polyhedra` / `@require CDDLib` hooks in its `__init__`), from
+# 7.0 through package extensions (`LazySetsPolyhedraExt`, loaded with JuMP, GLPK and Polyhedra,
+# and `LazySetsCDDLibExt`, which supplies `default_cddlib_backend`). Importing both here makes
+# either mechanism fire.
 # fatou-ignore unused-import
 import CDDLib
 # fatou-ignore unused-import
@@ -49,6 +59,7 @@ export chebyshev_radius_hrep,
     step_hrep
 
 include("arrays.jl")
+include("solver.jl")
 include("interior.jl")
 include("operations.jl")
 include("cover.jl")

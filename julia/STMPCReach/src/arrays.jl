@@ -1,7 +1,8 @@
 # Arrays at the language boundary.
 #
-# juliacall hands NumPy arrays over as `PyArray`s (views with NumPy's row-major strides and
-# element types); every exported function copies its inputs into native `Float64` arrays first.
+# juliacall hands NumPy arrays over as `PyArray`s (`AbstractArray`s with NumPy's row-major
+# strides and element types); every exported function copies its inputs into native `Float64`
+# arrays first, which also accepts views, transposes and plain Julia arrays.
 
 _matrix(A::AbstractMatrix) = Matrix{Float64}(A)
 
@@ -14,6 +15,22 @@ function _empty_hrep(n::Integer)
     A[1, 1] = 1.0
     A[2, 1] = -1.0
     return (A, [-1.0, -1.0])
+end
+
+"""
+    _nonzero_rows(A, b) -> (A′, b′, infeasible)
+
+`{x : A x ≤ b}` without its zero rows. A row `0·x ≤ bᵢ` holds for every `x` when `bᵢ ≥ 0`
+(dropped) and for none when `bᵢ < 0`: then `infeasible` is `true` and the set is empty
+whatever the other rows say. LazySets cannot hold a zero row (`HalfSpace` asserts a non-zero
+normal vector), so every function that builds a LazySets set from `(A, b)` goes through here.
+"""
+function _nonzero_rows(A::Matrix{Float64}, b::Vector{Float64})
+    size(A, 1) == length(b) ||
+        throw(ArgumentError("A has $(size(A, 1)) rows but b has $(length(b)) entries"))
+    keep = [!iszero(view(A, i, :)) for i in axes(A, 1)]
+    infeasible = any(b[.!keep] .< 0.0)
+    return (A[keep, :], b[keep], infeasible)
 end
 
 # The simple H-representation `(A, b)` of a polyhedral LazySets set in `n` dimensions.

@@ -19,8 +19,14 @@ part "uncovered": the test never answers `true` for a set that is not covered.
 
 A nonempty `P` without interior (lower-dimensional, e.g. a single state) has no measure to
 discard: it is declared covered only when one member contains all of it (LazySets' support
-function `ρ(c, P) ≤ d + tol‖c‖` for every row of the member). That is exact for a point and
-conservative (may answer `false`) for a segment covered jointly by several members.
+function `ρ(c, P) ≤ d + tol‖c‖` for every row of the member, on HiGHS). That is exact for a
+point and conservative (may answer `false`) for a segment covered jointly by several members
+(the Python backend works in the piece's affine hull and says `true` there).
+
+Zero rows (`_nonzero_rows`): a row `0·x ≤ c` with `c ≥ 0` is dropped, one with `c < 0` makes its
+set empty — an empty `P` is covered, an empty member covers nothing and is left out. A failing
+emptiness LP reads "not empty" and a failing support-function LP "not contained", so neither
+can make the answer `true`.
 """
 function is_covered_hrep(
     A_P::AbstractMatrix,
@@ -30,11 +36,17 @@ function is_covered_hrep(
     counts::AbstractVector,
     tol::Real,
 )
-    A = _matrix(A_P)
-    b = _vector(b_P)
-    members = _blocks(A_members, b_members, counts)
+    A, b, P_empty = _nonzero_rows(_matrix(A_P), _vector(b_P))
+    if P_empty
+        return true
+    end
+    members = Tuple{Matrix{Float64}, Vector{Float64}}[]
+    for (C, d) in _blocks(A_members, b_members, counts)
+        C, d, member_empty = _nonzero_rows(C, d)
+        member_empty || push!(members, (C, d))
+    end
     if !has_interior_hrep(A, b, tol)
-        if is_empty_hrep(A, b)
+        if _is_empty_or_false(A, b)
             return true
         end
         return any(member -> _contains_set(A, b, member, tol), members)
@@ -42,9 +54,23 @@ function is_covered_hrep(
     return _covered(A, b, members, 1, tol)
 end
 
-# Whether `{x : A x ≤ b} ⊆ {x : C x ≤ d}`: `ρ(c_k, P) ≤ d_k + tol ‖c_k‖` for every row, with
-# LazySets' support function of an `HPolyhedron` (an LP; `Inf` when unbounded). A solver
-# failure answers `false` (not contained).
+# `is_empty_hrep`, reading a failing LP as "not empty" (the answer that cannot make a cover
+# test say `true`: the containment test that follows decides).
+function _is_empty_or_false(A::Matrix{Float64}, b::Vector{Float64})
+    try
+        return is_empty_hrep(A, b)
+    catch err
+        err isa MethodError && rethrow()
+        return false
+    end
+end
+
+# Whether `{x : A x ≤ b} ⊆ {x : C x ≤ d}` for a nonempty `P = {x : A x ≤ b}`, both without
+# zero rows: `ρ(c_k, P) ≤ d_k + tol ‖c_k‖` for every row, with LazySets' support function of an
+# `HPolyhedron` on HiGHS (an LP; `Inf` where `P` is unbounded in direction `c_k`). A member
+# without rows (the whole space) contains everything; a `P` without rows (the whole space) is
+# contained only in such a member. Building `P` and every solver failure answer `false` (not
+# contained); a `MethodError` is a programming error and propagates.
 function _contains_set(
     A::Matrix{Float64},
     b::Vector{Float64},
@@ -52,18 +78,24 @@ function _contains_set(
     tol::Real,
 )
     C, d = member
-    P = HPolyhedron(A, b)
-    for k in axes(C, 1)
-        c = C[k, :]
-        value = try
-            ρ(c, P)
-        catch err
-            err isa MethodError && rethrow()
-            return false
+    if size(C, 1) == 0
+        return true
+    end
+    if size(A, 1) == 0
+        return false
+    end
+    solver = _lp_solver()
+    try
+        P = HPolyhedron(A, b)
+        for k in axes(C, 1)
+            c = C[k, :]
+            if !(ρ(c, P; solver = solver) <= d[k] + tol * norm(c))
+                return false
+            end
         end
-        if !(value <= d[k] + tol * norm(c))
-            return false
-        end
+    catch err
+        err isa MethodError && rethrow()
+        return false
     end
     return true
 end

@@ -6,9 +6,10 @@ optimal `r` of the linear programme
 
     max r   s.t.   a_iᵀ x + ‖a_i‖₂ r ≤ b_i  (i = 1, …, m),   0 ≤ r ≤ cap
 
-in the variables `(x, r) ∈ ℝⁿ × ℝ`, solved by HiGHS through JuMP. Returns `-1.0` when `P` is
-empty (the LP is infeasible, or a row `0·x ≤ b_i` has `b_i < 0`) and `NaN` when the solver
-ends with any other status. The cap keeps the LP bounded for unbounded `P` (an update cell may
+in the variables `(x, r) ∈ ℝⁿ × ℝ`, solved by HiGHS through JuMP (`_lp_solver`, the solver of
+every LP here). Zero rows are dropped first (`_nonzero_rows`). Returns `-1.0` when `P` is empty
+(the LP is infeasible, or a row `0·x ≤ b_i` has `b_i < 0`) and `NaN` when the solver ends with
+any other status. The cap keeps the LP bounded for unbounded `P` (an update cell may
 be a half-space); `P` is lower-dimensional (measure zero) exactly when the radius is `0`.
 
 LazySets' `chebyshev_center_radius` goes through `Polyhedra.chebyshevcenter`, which throws for
@@ -16,20 +17,17 @@ empty sets; this LP answers for every input, which is what an emptiness-tolerant
 needs.
 """
 function chebyshev_radius_hrep(A::AbstractMatrix, b::AbstractVector, cap::Real = 1.0)
-    A = _matrix(A)
-    b = _vector(b)
-    m, n = size(A)
-    norms = [norm(view(A, i, :)) for i in 1:m]
-    flat = norms .== 0.0
-    if any(b[flat] .< 0.0)
+    A, b, infeasible = _nonzero_rows(_matrix(A), _vector(b))
+    if infeasible
         return -1.0
     end
-    model = JuMP.Model(HiGHS.Optimizer)
-    JuMP.set_silent(model)
+    m, n = size(A)
+    model = JuMP.Model(_lp_solver())
     JuMP.@variable(model, x[1:n])
     JuMP.@variable(model, 0.0 <= r <= Float64(cap))
-    for i in findall(.!flat)
-        JuMP.@constraint(model, sum(A[i, j] * x[j] for j in 1:n) + norms[i] * r <= b[i])
+    for i in 1:m
+        norm_i = norm(view(A, i, :))
+        JuMP.@constraint(model, sum(A[i, j] * x[j] for j in 1:n) + norm_i * r <= b[i])
     end
     JuMP.@objective(model, Max, r)
     JuMP.optimize!(model)
