@@ -282,8 +282,9 @@ def test_package_environment_and_juliapkg_manifests_agree():
             continue
         assert provisioned[name]["uuid"] == uuid, name
         assert provisioned[name]["version"] == pkg_compat[name], name
-    assert set(provisioned) == set(pkg_deps) - STDLIBS
+    assert set(provisioned) == (set(pkg_deps) - STDLIBS) | {"PythonCall"}
     assert set(env_deps) - set(pkg_deps) == {"PythonCall"}
+    assert provisioned["PythonCall"]["uuid"] == env_deps["PythonCall"]
     # every dependency has compat bounds, and Julia itself too
     for deps, compat in ((pkg_deps, pkg_compat), (env_deps, env_compat)):
         assert set(deps) <= set(compat)
@@ -301,6 +302,39 @@ def test_the_package_imports_only_its_declared_dependencies():
     from stmpc.reach.julia_backend import JULIA_PACKAGES
 
     assert set(JULIA_PACKAGES) <= set(declared)
+
+
+def _majors(spec: str) -> set[int]:
+    """Major versions ≥ 1 admitted by a Julia compat spec made of caret entries ("3, 4.1")."""
+    majors = set()
+    for entry in spec.split(","):
+        entry = entry.strip()
+        assert re.fullmatch(r"\d+(\.\d+){0,2}", entry), f"not a caret entry: {entry!r}"
+        majors.add(int(entry.split(".")[0]))
+    return majors
+
+
+def test_pythoncall_is_pinned_to_the_juliacall_release_and_lazysets_7_is_allowed():
+    # juliacall X.Y.Z refuses to start with any PythonCall but X.Y.Z (its own juliapkg.json
+    # says "=X.Y.Z"), so the pyproject pin and both PythonCall entries name one release
+    data = tomllib.loads((ROOT / "pyproject.toml").read_text())
+    (requirement,) = data["project"]["optional-dependencies"]["julia"]
+    match = re.fullmatch(r"juliacall==(\d+\.\d+\.\d+)", requirement.replace(" ", ""))
+    assert match, requirement
+    release = match.group(1)
+    _, env_compat = _deps(ROOT / "Project.toml")
+    juliapkg = json.loads((ROOT / "python" / "stmpc" / "juliapkg.json").read_text())
+    assert env_compat["PythonCall"] == f"={release}"
+    assert juliapkg["packages"]["PythonCall"]["version"] == f"={release}"
+    # the current LazySets major is admitted (the code is checked against its 7.0 source)
+    _, pkg_compat = _deps(PACKAGE / "Project.toml")
+    assert {6, 7} <= _majors(pkg_compat["LazySets"])
+
+
+def test_majors_reader_refuses_what_it_cannot_read():
+    assert _majors("3, 4.1, 7") == {3, 4, 7}
+    with pytest.raises(AssertionError):
+        _majors("0.9 - 1")
 
 
 def test_juliapkg_json_ships_with_the_package():

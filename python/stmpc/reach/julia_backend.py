@@ -48,7 +48,7 @@ _REPOSITORY_SOURCE = (
 )
 
 _INSTALL_JULIA = (
-    "Install Julia ≥ 1.10 (e.g. with juliaup: `curl -fsSL https://install.julialang.org | sh`, "
+    "Install Julia ≥ 1.10.3 (e.g. with juliaup: `curl -fsSL https://install.julialang.org | sh`, "
     "which puts `julia` on the PATH), or set PYTHON_JULIACALL_EXE to a Julia executable "
     "together with PYTHON_JULIACALL_PROJECT to a Julia environment that has "
     f"{', '.join(JULIA_PACKAGES)} and PythonCall (the repository's Project.toml: "
