@@ -384,6 +384,42 @@ class TestAgainstThePythonBackend:
         P = random_polytope(rng, 2)
         assert_same_set(jl.step(P, np.array([0.3])), py.step(P, np.array([0.3])))
 
+    def test_zero_rows_are_trivial_or_empty_in_every_operation(self):
+        # 0·x ≤ c holds everywhere for c ≥ 0 and nowhere for c < 0; LazySets cannot hold such
+        # a row, so the Julia side must drop it or read the set as empty, as Python does
+        rng = np.random.default_rng(8)
+        n = 2
+        W = HPolytope.box(-0.05 * np.ones(n), 0.05 * np.ones(n))
+        py, jl = _pair(np.array([[1.0, 0.5], [0.0, 1.0]]), np.array([[0.5], [1.0]]), W)
+        u = np.array([0.4])
+        P = random_polytope(rng, n)
+
+        def with_row(Q, c):
+            return HPolytope(np.vstack([Q.A, np.zeros((1, n))]), np.append(Q.b, c))
+
+        trivial, impossible = with_row(P, 0.5), with_row(P, -0.5)
+        assert not jl.is_empty(trivial) and jl.is_empty(impossible)
+        assert jl.has_interior(trivial) and not jl.has_interior(impossible)
+        assert_same_set(jl.step(trivial, u), py.step(P, u))
+        assert jl.is_empty(jl.step(impossible, u))
+        centre = ops.chebyshev_ball(P)[0]
+        halves = [HPolytope(np.array([[1.0, 0.0], [0.0, 0.0]]), np.array([centre[0], 1.0])),
+                  HPolytope(np.array([[-1.0, 0.0]]), np.array([-centre[0]])),
+                  with_row(HPolytope.whole_space(n), -1.0)]
+        # the cells: both sides of x₁ = centre₁ (one with a trivial zero row), and an empty one
+        parts_jl, parts_py = jl.split(trivial, halves), py.split(trivial, halves)
+        dropped = [p is None for p in parts_jl]
+        assert dropped == [p is None for p in parts_py] == [False, False, True]
+        for mine, theirs in zip(parts_jl[:2], parts_py[:2], strict=True):
+            assert_same_set(mine, theirs)
+        assert all(jl.split(impossible, halves)[k] is None for k in range(3))
+        for members, expected in ((halves[:2], True), (halves[1:], False),
+                                  ([with_row(P, -1.0)], False), ([with_row(P, 1.0)], True)):
+            assert jl.is_covered(trivial, members) == py.is_covered(trivial, members) == expected
+        assert jl.is_covered(impossible, []) and py.is_covered(impossible, [])
+        point = with_row(HPolytope.box(centre, centre), 2.0)
+        assert jl.is_covered(point, [with_row(P, 0.0)]) == py.is_covered(point, [P]) is True
+
     @pytest.mark.parametrize("n", [2, 4])
     def test_split_keeps_the_same_parts(self, n):
         rng = np.random.default_rng(200 + n)
