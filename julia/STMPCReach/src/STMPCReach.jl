@@ -13,7 +13,8 @@ Soundness (DESIGN.md §3): predictions are exact (an outer approximation); on do
 `is_covered_hrep` answers `false` ("not safe") and `has_interior_hrep` answers `true`
 ("overlap"), so a numerical failure can only shorten a trigger interval. Zero rows `0·x ≤ c`
 are accepted everywhere: dropped when `c ≥ 0`, the empty set when `c < 0` (`_nonzero_rows`).
-Every LP is solved by HiGHS (`_lp_solver`), LazySets' own included.
+Every LP decided on here is solved by HiGHS (`_lp_solver`), LazySets' `isempty` and `ρ`
+included (solver.jl lists what stays outside).
 
 Written against LazySets 3 to 7 (checked against the source of 5.3, 6.0, 6.1 and 7.0); it has
 never been run in this project, which cannot install Julia (docs/julia.md).
