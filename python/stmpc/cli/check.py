@@ -13,6 +13,7 @@ from stmpc.cli.common import (
     subparser,
     vector_text,
 )
+from stmpc.problem.enums import BACKENDS
 
 
 def _add_check_parser(subparsers: Any) -> None:
@@ -25,7 +26,7 @@ def _add_check_parser(subparsers: Any) -> None:
         "  stmpc check scenarios/drone.toml --backend julia   # is the Julia backend usable?",
     )
     parser.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="scenario file")
-    parser.add_argument("--backend", choices=("python", "julia"), default=None,
+    parser.add_argument("--backend", choices=BACKENDS, default=None,
                         help="also create this set backend for the scenario and report whether "
                              "it works (fails fast with instructions when Julia is missing)")
     parser.set_defaults(handler=_cmd_check)

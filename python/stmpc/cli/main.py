@@ -12,13 +12,14 @@ traceback).
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Callable, Sequence
 from typing import Any
 
 from stmpc import __version__
 from stmpc.cli.check import _add_check_parser
-from stmpc.cli.common import EXIT_ERROR
+from stmpc.cli.common import EXIT_ERROR, EXIT_OK
 from stmpc.cli.plan import _add_plan_parser
 from stmpc.cli.plot import _add_plot_parser
 from stmpc.cli.run import _add_run_parser
@@ -65,6 +66,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     except StmpcError as exc:
         print(f"stmpc {args.command}: error: {exc}", file=sys.stderr)
         return EXIT_ERROR
+    except BrokenPipeError:  # the reader went away (``stmpc check … | head -1``): not an error
+        _silence_stdout()
+        return EXIT_OK
+
+
+def _silence_stdout() -> None:
+    """Point stdout at /dev/null so that the interpreter's final flush raises nothing."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
 
 
 def build_parser() -> argparse.ArgumentParser:

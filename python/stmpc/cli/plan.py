@@ -19,6 +19,7 @@ from stmpc.cli.common import (
     vector_text,
 )
 from stmpc.errors import StmpcError
+from stmpc.problem.enums import SOLVERS
 
 
 def _add_plan_parser(subparsers: Any) -> None:
@@ -40,7 +41,7 @@ def _add_plan_parser(subparsers: Any) -> None:
                         help="robustness threshold (default: controller.K of the scenario)")
     parser.add_argument("--t", type=argtypes.nonnegative_int, default=0,
                         help="instant to plan at, 0 <= t < T (default 0)")
-    parser.add_argument("--solver", choices=("auto", "bnb", "scip"), default=None,
+    parser.add_argument("--solver", choices=SOLVERS, default=None,
                         help="auto (default from the scenario), bnb (structured branch and "
                              "bound, quadratic costs) or scip (mixed-integer program)")
     parser.add_argument("--time-limit", type=argtypes.positive, default=None, metavar="S",

@@ -16,46 +16,42 @@ from stmpc.cli.common import (
     subparser,
 )
 from stmpc.errors import StmpcError
+from stmpc.problem.enums import BACKENDS, DISTURBANCE_MODELS, MODES, SOLVERS
 
 
 def _add_run_parser(subparsers: Any) -> None:
     parser = subparser(
         subparsers, "run", "simulate closed-loop runs of the self-triggered controller",
-        "Simulate N closed-loop runs of Algorithm 1 (self-triggered MPC) on the scenario with\n"
-        "seeded disturbances, print a summary (mean trigger interval, samples per run, mean\n"
-        "cost, satisfaction rate, events) and optionally write every run to a JSON file.\n"
-        "The robust feasible sets are computed once per scenario and cached on disk\n"
-        "($STMPC_CACHE_DIR, default ~/.cache/stmpc).",
+        "Simulate N closed-loop runs (Algorithm 1, or a baseline with --mode) with seeded\n"
+        "disturbances and print a summary; --out writes every run to JSON. The robust\n"
+        "feasible sets are cached ($STMPC_CACHE_DIR, default ~/.cache/stmpc).",
         "examples:\n"
-        "  stmpc run scenarios/drone.toml\n"
-        "  stmpc run scenarios/drone.toml --K 0.05 --tmax 10 --runs 200 --disturbance vertex\n"
+        "  stmpc run scenarios/drone.toml --K 0.05 --T-max 10 --runs 200 --disturbance vertex\n"
         "  stmpc run scenarios/drone.toml --paper --out results/drone_paper.json\n"
-        "  stmpc run scenarios/drone.toml --periodic --runs 20\n\n"
-        "exit codes: 0 every run satisfied the task, 1 some run did not, 2 usage or scenario\n"
-        "error",
+        "  stmpc run scenarios/drone.toml --mode periodic --json\n"
+        "exit codes: 0 every run satisfied the task, 1 some run did not, 2 usage error",
     )
     parser.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="scenario file")
     parser.add_argument("--K", type=argtypes.nonnegative, default=None,
                         help="robustness threshold (default: controller.K of the scenario)")
-    parser.add_argument("--tmax", type=argtypes.positive_int, default=None, metavar="T_MAX",
+    parser.add_argument("--T-max", type=argtypes.positive_int, default=None, dest="T_max",
+                        metavar="T_MAX",
                         help="largest trigger interval (default: controller.T_max)")
     parser.add_argument("--runs", type=argtypes.positive_int, default=None, metavar="N",
                         help="number of runs (default: simulation.runs)")
     parser.add_argument("--seed", type=argtypes.nonnegative_int, default=None, metavar="S",
                         help="seed of the first run; run r uses S + r (default: simulation.seed)")
-    parser.add_argument("--disturbance", choices=("uniform", "vertex", "zero"), default=None,
+    parser.add_argument("--disturbance", choices=DISTURBANCE_MODELS, default=None,
                         help="disturbance model (default: simulation.disturbance)")
-    mode = parser.add_mutually_exclusive_group()
-    mode.add_argument("--periodic", action="store_true",
-                      help="baseline: observe and re-solve at every instant")
-    mode.add_argument("--open-loop", action="store_true",
-                      help="baseline: solve once at t = 0 and never observe again")
+    parser.add_argument("--mode", choices=MODES, default="self_triggered",
+                        help="self_triggered (default), or a baseline: periodic (observe and "
+                             "re-solve every instant), open_loop (solve once at t = 0)")
     parser.add_argument("--paper", action="store_true",
                         help="the paper's controller exactly: no robust first step "
                              "(DESIGN.md §3.7)")
-    parser.add_argument("--solver", choices=("auto", "bnb", "scip"), default=None,
+    parser.add_argument("--solver", choices=SOLVERS, default=None,
                         help="Problem 1 solver (default: controller.solver)")
-    parser.add_argument("--backend", choices=("python", "julia"), default="python",
+    parser.add_argument("--backend", choices=BACKENDS, default="python",
                         help="set backend for beliefs and checks (default python)")
     off = parser.add_argument_group("off-model plant (DESIGN.md §3.4: the controller must "
                                     "detect it and recover)")
@@ -72,15 +68,17 @@ def _add_run_parser(subparsers: Any) -> None:
                              "~/.cache/stmpc)")
     parser.add_argument("--out", type=Path, default=None, metavar="FILE.json",
                         help="write the runs and the summary to this JSON file")
-    parser.add_argument("--progress", choices=("auto", "on", "off"), default="auto",
-                        help="progress bar on stderr (auto: only on a terminal)")
+    parser.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                        help="progress bar on stderr (default: when stderr is a terminal)")
+    parser.add_argument("--json", action="store_true",
+                        help="print the settings and the summary as JSON (the runs: --out)")
     parser.set_defaults(handler=_cmd_run)
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
-    from stmpc.control.closed_loop import RunOptions, SelfTriggeredController
+    from stmpc.control.closed_loop import RunOptions, controller_for_mode
     from stmpc.control.results import summarize
     from stmpc.io.scenario_file import load_scenario
 
@@ -88,23 +86,23 @@ def _cmd_run(args: argparse.Namespace) -> int:
     controller_settings = replace(
         scenario.controller,
         K=scenario.controller.K if args.K is None else args.K,
-        T_max=scenario.controller.T_max if args.tmax is None else args.tmax,
+        T_max=scenario.controller.T_max if args.T_max is None else args.T_max,
         robust_first_step=scenario.controller.robust_first_step and not args.paper,
         solver=args.solver or scenario.controller.solver,
     )
     runs = scenario.simulation.runs if args.runs is None else args.runs
     seed = scenario.simulation.seed if args.seed is None else args.seed
     disturbance = args.disturbance or scenario.simulation.disturbance
-    mode = "periodic" if args.periodic else "open_loop" if args.open_loop else "self_triggered"
-    show = args.progress == "on" or (args.progress == "auto" and sys.stderr.isatty())
+    mode = args.mode
+    show = sys.stderr.isatty() if args.progress is None else args.progress
     if args.bias is not None and len(args.bias) != scenario.system.n:
         raise StmpcError(f"--bias has {len(args.bias)} entries; the state has "
                          f"{scenario.system.n} ({', '.join(scenario.state_names)})")
     options = {"scale": args.disturbance_scale,
                "bias": tuple(args.bias) if args.bias is not None else None,
                "drop_measurements": tuple(args.drop_measurement)}
-    controller = SelfTriggeredController(scenario, controller_settings, backend=args.backend,
-                                         cache_dir=args.cache_dir, mode=mode)
+    controller = controller_for_mode(mode, scenario, controller_settings, backend=args.backend,
+                                     cache_dir=args.cache_dir)
     results = []
     from tqdm import tqdm
 
@@ -131,9 +129,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
         from stmpc.io.atomic import write_atomic
 
         write_atomic(args.out, json.dumps(json_value(document), indent=1).encode())
-    print(format_run_summary(scenario, document))
-    if args.out is not None:
-        print(f"wrote       {args.out}")
+    if args.json:
+        brief = {k: v for k, v in document.items() if k != "runs"}
+        brief["scenario"] = {k: v for k, v in brief["scenario"].items() if k != "source"}
+        print(json.dumps(json_value(brief), indent=2))
+    else:
+        print(format_run_summary(scenario, document))
+        if args.out is not None:
+            print(f"wrote       {args.out}")
     return EXIT_OK if summary["satisfaction_rate"] == 1.0 else EXIT_INFEASIBLE
 
 

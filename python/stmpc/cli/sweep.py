@@ -1,6 +1,7 @@
-"""``stmpc sweep``: closed-loop runs over K × T_max × seeds, parallel and resumable."""
+"""``stmpc sweep``: closed-loop runs over K × T_max × seeds, parallel and resumable.
 
-
+The sweep machinery (:mod:`stmpc.experiments`) is imported when the command runs, so that
+``stmpc --help`` stays quick."""
 
 from __future__ import annotations
 
@@ -18,13 +19,10 @@ from typing import Any
 from stmpc.cli import argtypes
 from stmpc.cli.common import subparser
 from stmpc.errors import StmpcError
-from stmpc.experiments.grid import DISTURBANCES, MODES, Sweep, config_hash, run_key
-from stmpc.experiments.summary import format_summary_table, summarize_cells
-from stmpc.experiments.sweep import run_sweep
-from stmpc.io.results_io import (
-    ResultsStore,
-    RunKey,
-)
+from stmpc.problem.enums import BACKENDS, DISTURBANCE_MODELS, MODES
+
+#: The resume key of a run (see :data:`stmpc.io.results_io.RunKey`).
+RunKey = tuple
 
 # --------------------------------------------------------------------------- command line
 _THRESHOLDS = argtypes.comma_list(argtypes.nonnegative, "numbers >= 0")
@@ -54,14 +52,15 @@ def sweep_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
     parser.add_argument("--mode", type=argtypes.choice_list(MODES), default=["self_triggered"],
                         help="self_triggered, periodic, open_loop (comma separated; T_max "
                              "does not change periodic and open-loop runs)")
-    parser.add_argument("--disturbance", type=argtypes.choice_list(DISTURBANCES), default=None,
+    parser.add_argument("--disturbance", type=argtypes.choice_list(DISTURBANCE_MODELS),
+                        default=None,
                         help="uniform, vertex, zero (comma separated; default: "
                              "simulation.disturbance)")
     parser.add_argument("--robust-first-step", choices=("on", "off", "both"), default=None,
                         help="DESIGN.md §3.7 constraint (default: controller setting)")
     parser.add_argument("--out", type=Path, default=None, metavar="PREFIX",
                         help="results files PREFIX.csv / PREFIX.jsonl (resumed when present)")
-    parser.add_argument("--backend", choices=("python", "julia"), default="python",
+    parser.add_argument("--backend", choices=BACKENDS, default="python",
                         help="set backend for beliefs and checks (default python)")
     parser.add_argument("--workers", type=int, default=None,
                         help="worker processes (default: all cores; 1 = this process)")
@@ -99,6 +98,8 @@ def _kept_runs(out: Path | None, keys: set[RunKey]) -> int:
     """How many runs of ``keys`` the results files at ``out`` hold (quietly)."""
     if out is None or not keys:
         return 0
+    from stmpc.io.results_io import ResultsStore
+
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         try:
@@ -131,6 +132,9 @@ def sweep_main(argv: Sequence[str] | None = None, *,
 
 def _sweep_command(args: argparse.Namespace, keys: set[RunKey]) -> int:
     """The body of :func:`sweep_main`; fills ``keys`` with the sweep's run keys first."""
+    from stmpc.experiments.grid import Sweep, config_hash, run_key
+    from stmpc.experiments.summary import format_summary_table, summarize_cells
+    from stmpc.experiments.sweep import run_sweep
     from stmpc.io.scenario_file import load_scenario
 
     scenario = load_scenario(args.scenario)

@@ -32,6 +32,7 @@ from stmpc.geometry import ops
 from stmpc.geometry.polytope import HPolytope
 from stmpc.io.cache import load_or_compute
 from stmpc.planning import PlannerSettings, plan
+from stmpc.problem.enums import MODES
 from stmpc.problem.scenario import ControllerSettings, Scenario
 from stmpc.reach.backends import make_backend
 from stmpc.reach.belief import Belief, Piece, predict, refine
@@ -39,8 +40,6 @@ from stmpc.reach.feasible_sets import FeasibleSets
 from stmpc.reach.safe_backend import SafeBackend
 from stmpc.reach.task_geometry import TaskGeometry
 from stmpc.reach.trigger import TriggerContext, trigger_time
-
-MODES = ("self_triggered", "periodic", "open_loop")
 
 
 @dataclass(frozen=True)

@@ -24,8 +24,7 @@ import numpy as np
 from stmpc.errors import StmpcError
 from stmpc.geometry import ops
 from stmpc.geometry.polytope import HPolytope
-
-DISTURBANCE_MODELS = ("uniform", "vertex", "zero")
+from stmpc.problem.enums import DISTURBANCE_MODELS
 
 
 def _as_box(W: HPolytope) -> tuple[np.ndarray, np.ndarray] | None:

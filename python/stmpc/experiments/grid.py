@@ -17,10 +17,9 @@ from stmpc.errors import StmpcError
 from stmpc.io.results_io import (
     RunKey,
 )
+from stmpc.problem.enums import DISTURBANCE_MODELS as DISTURBANCES
+from stmpc.problem.enums import MODES
 from stmpc.problem.scenario import ControllerSettings, Scenario
-
-MODES = ("self_triggered", "periodic", "open_loop")
-DISTURBANCES = ("uniform", "vertex", "zero")
 
 
 # --------------------------------------------------------------------------- what to run

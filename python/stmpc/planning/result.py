@@ -7,6 +7,8 @@ from typing import Literal
 
 import numpy as np
 
+from stmpc.problem.enums import SOLVERS
+
 PlanStatus = Literal["optimal", "time_limit", "infeasible", "no_solution", "error"]
 
 
@@ -28,7 +30,7 @@ class PlannerSettings:
     verbose: bool = False
 
     def __post_init__(self) -> None:
-        if self.solver not in ("auto", "bnb", "scip"):
+        if self.solver not in SOLVERS:
             raise ValueError(f"solver must be 'auto', 'bnb' or 'scip', got {self.solver!r}")
         if not self.time_limit > 0:
             raise ValueError(f"time_limit must be positive, got {self.time_limit}")

@@ -76,6 +76,7 @@ import numpy as np
 from stmpc.errors import ScenarioError, SolverError, SpecError
 from stmpc.geometry.polytope import HPolytope
 from stmpc.problem.cost import Cost, L1InputCost, QuadraticInputCost
+from stmpc.problem.enums import DISTURBANCE_MODELS, SOLVERS
 from stmpc.problem.scenario import ControllerSettings, Scenario, SimulationSettings
 from stmpc.problem.system import LinearSystem
 from stmpc.spec.ast import StateFormula, Task
@@ -87,8 +88,6 @@ from stmpc.spec.regions import region_of
 #: Words of the task language that cannot name a state (or an input).
 TASK_KEYWORDS = RESERVED_WORDS | NON_FINITE_WORDS
 
-DISTURBANCE_MODELS = ("uniform", "vertex", "zero")
-SOLVERS = ("auto", "bnb", "scip")
 COST_TYPES = ("quadratic", "l1")
 #: Largest ``simulation.runs`` and ``simulation.seed`` (a signed 64-bit integer).
 MAX_INT = 2**63 - 1

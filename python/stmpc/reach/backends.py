@@ -6,9 +6,8 @@ import numpy as np
 
 from stmpc.errors import StmpcError
 from stmpc.geometry.polytope import HPolytope
+from stmpc.problem.enums import BACKENDS
 from stmpc.reach.backend import SetBackend
-
-BACKENDS = ("python", "julia")
 
 
 def make_backend(name: str, A: np.ndarray, B: np.ndarray, W: HPolytope) -> SetBackend:

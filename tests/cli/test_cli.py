@@ -13,7 +13,7 @@ import pytest
 from stmpc import __version__
 from stmpc.cli import EXIT_ERROR, EXIT_INFEASIBLE, EXIT_OK, main
 
-SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 DRONE = str(SCENARIOS / "drone.toml")
 PLANAR = str(SCENARIOS / "planar.toml")
 
