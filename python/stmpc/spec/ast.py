@@ -192,13 +192,3 @@ def predicates_of(formula: StateFormula) -> list[Predicate]:
     return [p for child in formula.children for p in predicates_of(child)]
 
 
-def state_dimension(task: Task) -> int | None:
-    """The state dimension the task's predicates are written over (``None`` if no predicate)."""
-    dims = set()
-    for part in task.parts:
-        bodies = (part.body,) if isinstance(part, (Eventually, Always)) else (part.left, part.right)
-        for body in bodies:
-            dims.update(len(p.coeffs) for p in predicates_of(body))
-    if len(dims) > 1:
-        raise SpecError(f"predicates are written over different state dimensions {sorted(dims)}")
-    return dims.pop() if dims else None

@@ -52,11 +52,6 @@ class SubTask:
     reach: StateFormula | None
     source: int
 
-    def is_effective(self, t: int) -> bool:
-        """``a ≤ t ≤ b``."""
-        return self.a <= t <= self.b
-
-
 @dataclass(frozen=True)
 class NormalForm:
     """The normal form ``∧_i Φ_i`` of a task over an ``n``-dimensional state.

@@ -133,6 +133,3 @@ def region_of(formula: StateFormula, dim: int) -> Region:
     return Region(disjuncts, dim)
 
 
-def negation_of(formula: StateFormula) -> StateFormula:
-    """``¬formula`` as a formula (the closed complement of its region)."""
-    return Not(formula)
