@@ -32,6 +32,9 @@ EXIT_OK = 0
 EXIT_INFEASIBLE = 1
 EXIT_ERROR = 2
 
+_SCENARIO_HELP = ("scenario file (TOML), or the name of a packaged scenario such as drone "
+                  "('stmpc scenarios' lists them)")
+
 _DESCRIPTION = """\
 Self-triggered model predictive control under signal temporal logic (STL) tasks.
 
@@ -99,7 +102,7 @@ def _add_check_parser(subparsers: Any) -> None:
         "examples:\n  stmpc check scenarios/drone.toml\n  stmpc check scenarios/planar.toml\n"
         "  stmpc check scenarios/drone.toml --backend julia   # is the Julia backend usable?",
     )
-    parser.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="scenario file")
+    parser.add_argument("scenario", type=Path, metavar="SCENARIO", help=_SCENARIO_HELP)
     parser.add_argument("--backend", choices=("python", "julia"), default=None,
                         help="also create this set backend for the scenario and report whether "
                              "it works (fails fast with instructions when Julia is missing)")
@@ -183,7 +186,7 @@ def _add_plan_parser(subparsers: Any) -> None:
         "exit codes: 0 solved, 1 infeasible (the largest reachable robustness is printed),\n"
         "2 usage or scenario error",
     )
-    parser.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="scenario file")
+    parser.add_argument("scenario", type=Path, metavar="SCENARIO", help=_SCENARIO_HELP)
     parser.add_argument("--K", type=argtypes.nonnegative, default=None,
                         help="robustness threshold (default: controller.K of the scenario)")
     parser.add_argument("--t", type=argtypes.nonnegative_int, default=0,
@@ -309,7 +312,7 @@ def _add_run_parser(subparsers: Any) -> None:
         "exit codes: 0 every run satisfied the task, 1 some run did not, 2 usage or scenario\n"
         "error",
     )
-    parser.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="scenario file")
+    parser.add_argument("scenario", type=Path, metavar="SCENARIO", help=_SCENARIO_HELP)
     parser.add_argument("--K", type=argtypes.nonnegative, default=None,
                         help="robustness threshold (default: controller.K of the scenario)")
     parser.add_argument("--tmax", type=argtypes.positive_int, default=None, metavar="T_MAX",
@@ -506,9 +509,38 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     return sweep_main(args=args)
 
 
+# --------------------------------------------------------------------------- scenarios
+def _add_scenarios_parser(subparsers: Any) -> None:
+    parser = _subparser(
+        subparsers, "scenarios", "list the packaged scenarios (usable by name)",
+        "List the scenarios shipped with stmpc: each can be given by name wherever a\n"
+        "scenario file is expected (stmpc check drone, stmpc run drone).",
+        "examples:\n  stmpc scenarios\n  stmpc scenarios --paths\n  stmpc run drone --runs 1",
+    )
+    parser.add_argument("--paths", action="store_true",
+                        help="also print the file each name stands for")
+    parser.set_defaults(handler=_cmd_scenarios)
+
+
+def _cmd_scenarios(args: argparse.Namespace) -> int:
+    from stmpc import scenarios
+
+    listed = scenarios.describe()
+    if not listed:
+        print("no packaged scenarios found", file=sys.stderr)
+        return EXIT_ERROR
+    width = max(len(name) for name, _, _ in listed)
+    for name, description, file in listed:
+        print(f"{name:<{width}}  {description}")
+        if args.paths:
+            print(f"{'':<{width}}  {file}")
+    return EXIT_OK
+
+
 # --------------------------------------------------------------------------- registry
 _COMMANDS: tuple[Callable[[Any], None], ...] = (
     _add_check_parser, _add_plan_parser, _add_run_parser, _add_plot_parser, _add_sweep_parser,
+    _add_scenarios_parser,
 )
 
 

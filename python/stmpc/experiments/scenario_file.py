@@ -109,14 +109,23 @@ _SIMULATION_KEYS = {"disturbance": False, "runs": False, "seed": False}
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate the scenario file at ``path`` (TOML, format in the module docstring).
 
-    Raises :class:`ScenarioError` with ``key`` the file name for an unreadable file or a TOML
-    syntax error (the reason gives line and column), and the dotted key of the entry otherwise.
+    ``path`` may also be the name of a packaged scenario (``"drone"``, :mod:`stmpc.scenarios`),
+    which is loaded when no file of that name exists. Raises :class:`ScenarioError` with ``key``
+    the file name for an unreadable file or a TOML syntax error (the reason gives line and
+    column), and the dotted key of the entry otherwise.
     """
+    from stmpc import scenarios
+
     path = Path(path)
+    if not path.exists() and scenarios.is_name(str(path)):
+        path = scenarios.path(str(path))
     try:
         raw = path.read_bytes()
     except FileNotFoundError:
-        raise ScenarioError(str(path), "no such scenario file") from None
+        hint = ""
+        if len(path.parts) == 1 and path.suffix == "":
+            hint = f" (nor a packaged scenario: {', '.join(scenarios.names()) or 'none'})"
+        raise ScenarioError(str(path), "no such scenario file" + hint) from None
     except OSError as exc:
         raise ScenarioError(str(path), f"cannot read the file ({exc.strerror})") from None
     try:

@@ -621,7 +621,8 @@ def sweep_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
                "--out results/sweep\n"
                "  stmpc sweep scenarios/drone.toml --mode periodic --robust-first-step off",
     )
-    parser.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="scenario file")
+    parser.add_argument("scenario", type=Path, metavar="SCENARIO",
+                        help="scenario file, or the name of a packaged scenario (drone)")
     parser.add_argument("--K", type=_THRESHOLDS, default=None,
                         help="thresholds, comma separated (default: controller.K)")
     parser.add_argument("--T-max", type=_TRIGGER_BOUNDS, default=None, dest="T_max",
