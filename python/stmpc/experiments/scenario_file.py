@@ -10,6 +10,11 @@ The format (every table and key below; ``#`` marks optional entries)::
     A = [[1.0, 0.5], [0.0, 1.0]]         # n x n
     B = [[0.5], [1.0]]                   # n x m
     x0 = [6.0, 0.0]                      # n, inside X
+    continuous = false                   # optional; true: A, B are those of x' = A x + B u,
+                                         #   discretised by a zero-order hold over dt
+    # dt = 0.5                           # sampling time, required with continuous = true only
+    units = { z = "m", vz = "m/s" }      # optional, for plots: a table over state and input
+                                         #   names, or a list (per state [, per input])
     [sets.X]                             # a box ...
     lower = [0.0, -5.0]
     upper = [100.0, 5.0]
@@ -97,7 +102,8 @@ MAX_TIME_LIMIT = 1e20
 
 _TOP_KEYS = {"name": True, "description": False, "system": True, "sets": True, "task": True,
              "controller": False, "simulation": False}
-_SYSTEM_KEYS = {"states": True, "inputs": True, "A": True, "B": True, "x0": True}
+_SYSTEM_KEYS = {"states": True, "inputs": True, "A": True, "B": True, "x0": True,
+                "continuous": False, "dt": False, "units": False}
 _SETS_KEYS = {"X": True, "U": True, "W": True}
 _TASK_KEYS = {"horizon": True, "spec": True, "cost": False, "regions": False}
 _CONTROLLER_KEYS = {"K": False, "T_max": False, "robust_first_step": False, "solver": False,
@@ -171,6 +177,8 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
     B = _matrix(system_data["B"], "system.B", (n, m),
                 f"rows per state {_list(states)}, columns per input {_list(inputs)}")
     x0 = _vector(system_data["x0"], "system.x0", n, f"one per state {_list(states)}")
+    A, B = _discretised(system_data, A, B)
+    _units(system_data.get("units", {}), "system.units", states, inputs)
     system = LinearSystem(A, B, tuple(states), tuple(inputs))
 
     sets_data = _table(data["sets"], "sets")
@@ -215,6 +223,65 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
 
 
 # --------------------------------------------------------------------------- sections
+def _discretised(system: Mapping[str, Any], A: np.ndarray, B: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """``(A, B)`` of the discrete-time model: as given, or, with ``continuous = true``, the
+    zero-order hold of ``ẋ = A x + B u`` over ``dt`` (:func:`stmpc.systems.linear.discretise`).
+    ``dt`` is required with ``continuous = true`` and rejected without it."""
+    from stmpc.systems.linear import discretise
+
+    continuous = _boolean(system.get("continuous", False), "system.continuous")
+    if not continuous:
+        if "dt" in system:
+            raise ScenarioError("system.dt", "given for a discrete-time model; set "
+                                "system.continuous = true to discretise A and B with this "
+                                "sampling time (zero-order hold)")
+        return A, B
+    if "dt" not in system:
+        raise ScenarioError("system.dt", "required key is missing (the sampling time of the "
+                            "zero-order hold, needed with system.continuous = true)")
+    dt = _real(system["dt"], "system.dt")
+    if dt <= 0:
+        raise ScenarioError("system.dt", f"must be positive, got {dt:g}")
+    A_d, B_d = discretise(A, B, dt)
+    if not (np.all(np.isfinite(A_d)) and np.all(np.isfinite(B_d))):
+        raise ScenarioError("system.A", f"the zero-order hold over dt = {dt:g} overflows "
+                            "(e^(A dt) is not finite)")
+    return A_d, B_d
+
+
+def _units(value: Any, key: str, states: Sequence[str], inputs: Sequence[str]
+           ) -> dict[str, str]:
+    """``{name: unit}`` for plots: a table over state and input names (any subset), or a list
+    with one unit per state, or per state then per input."""
+    names = [*states, *inputs]
+    if isinstance(value, list):
+        if len(value) not in (len(states), len(names)):
+            raise ScenarioError(key, f"expected a list of {len(states)} units (one per state "
+                                f"{_list(states)}) or {len(names)} (states, then inputs "
+                                f"{_list(inputs)}), got {len(value)}")
+        return {name: _string(unit, f"{key}[{i}]")
+                for i, (name, unit) in enumerate(zip(names, value, strict=False))}
+    table = _table(value, key)
+    for name in table:
+        if name not in names:
+            close = _closest(str(name), names)
+            hint = f"; did you mean {close!r}?" if close else ""
+            raise ScenarioError(_join(key, name), f"not a state or input name{hint} "
+                                f"(states: {_list(states)}; inputs: {_list(inputs)})")
+    return {str(name): _string(unit, _join(key, name)) for name, unit in table.items()}
+
+
+def scenario_units(scenario: Scenario) -> dict[str, str]:
+    """The units of ``[system] units`` of a scenario read from a file (``{}`` when none):
+    ``{state or input name: unit}``."""
+    system = (scenario.source or {}).get("system", {})
+    if not isinstance(system, Mapping) or "units" not in system:
+        return {}
+    return _units(system["units"], "system.units", scenario.system.state_names,
+                  scenario.system.input_names)
+
+
 def _parse_task(spec: str, states: Sequence[str]) -> Task:
     """The parsed task; a parser error is re-raised on ``task.spec`` with its message."""
     from stmpc.spec.parser import parse_task
