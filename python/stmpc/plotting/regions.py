@@ -1,8 +1,9 @@
-"""Named regions of a scenario as boxes in the (time, first state) plane, for Fig.-1 plots.
+"""Named regions of a scenario as boxes in the (time, state) plane, for Fig.-1 plots.
 
 A named region (``scenario.regions``: name → state-formula text over the state names) is
-drawn when it is an interval ``lower ≤ x_1 ≤ upper`` on the first state (one DNF disjunct whose
-predicates involve ``x_1`` only; a side may be infinite). Its time extent is the union of the
+drawn on the panel of state ``x_k`` when it is an interval ``lower ≤ x_k ≤ upper`` (one DNF
+disjunct whose predicates involve ``x_k`` only; a side may be infinite); below, ``x_1`` stands
+for the state of the panel. Its time extent is the union of the
 windows of the sub-formulae of the task's normal form that use it — a sub-formula *uses* the
 region when its ``keep`` or ``reach`` formula is the same interval on ``x_1`` — with
 overlapping or touching windows merged: ``G[a,b] φ`` and ``F[a,b] φ`` give ``[a, b]``,
@@ -38,6 +39,12 @@ class RegionBox:
 def first_state_interval(formula: StateFormula, dim: int) -> tuple[float, float] | None:
     """``(lower, upper)`` when ``formula`` is ``lower ≤ x_1 ≤ upper`` (ends may be ``±inf``),
     ``None`` when it is not such an interval, is empty, or is ``true``."""
+    return state_interval(formula, dim, 0)
+
+
+def state_interval(formula: StateFormula, dim: int, state: int) -> tuple[float, float] | None:
+    """``(lower, upper)`` when ``formula`` is ``lower ≤ x_k ≤ upper`` for ``k = state`` (ends
+    may be ``±inf``), ``None`` when it is not such an interval, is empty, or is ``true``."""
     if isinstance(formula, TrueFormula):
         return None
     region = region_of(formula, dim)
@@ -45,10 +52,11 @@ def first_state_interval(formula: StateFormula, dim: int) -> tuple[float, float]
         return None
     conj = region.disjuncts[0]
     lower, upper = -math.inf, math.inf
+    others = np.arange(dim) != state
     for coeffs, bound in zip(conj.coeffs, conj.bounds, strict=True):
-        if np.any(coeffs[1:] != 0):
+        if np.any(coeffs[others] != 0):
             return None
-        c = float(coeffs[0])
+        c = float(coeffs[state])
         if c == 0.0:
             if bound > 0:  # 0 >= bound fails everywhere
                 return None
@@ -93,20 +101,20 @@ def formula_windows(scenario) -> list[tuple[StateFormula, tuple[int, int]]]:
     return out
 
 
-def region_boxes(scenario) -> list[RegionBox]:
-    """The drawable named regions of ``scenario`` (module docstring), in the order of
-    ``scenario.regions``."""
+def region_boxes(scenario, state: int = 0) -> list[RegionBox]:
+    """The drawable named regions of ``scenario`` (module docstring) on the state of index
+    ``state`` (default the first), in the order of ``scenario.regions``."""
     from stmpc.spec.parser import parse_state_formula
 
     dim = scenario.system.n
     used = []
     for formula, window in formula_windows(scenario):
-        interval = first_state_interval(formula, dim)
+        interval = state_interval(formula, dim, state)
         if interval is not None:
             used.append((interval, window))
     boxes = []
     for name, text in scenario.regions.items():
-        interval = first_state_interval(parse_state_formula(text, scenario.state_names), dim)
+        interval = state_interval(parse_state_formula(text, scenario.state_names), dim, state)
         if interval is None:
             continue
         windows = [w for other, w in used if same_interval(interval, other)]
