@@ -596,14 +596,17 @@ def _add_sweep_parser(subparsers: Any) -> None:
         subparsers, "sweep", "closed-loop runs over K x T_max x seeds, parallel and resumable",
         "Simulate every combination of thresholds K, trigger bounds T_max, controller modes,\n"
         "disturbance models and seeds, in parallel over the cores (a concurrent.futures\n"
-        "executor), appending each finished run to PREFIX.csv / PREFIX.jsonl so that an\n"
-        "interrupted sweep resumes where it stopped. Prints the per-cell summary.",
+        "executor; or a Dask cluster: --dask-local N, --dask-scheduler ADDRESS), appending\n"
+        "each finished run to PREFIX.csv / PREFIX.jsonl so that an interrupted sweep resumes\n"
+        "where it stopped. Prints the per-cell summary.",
         "examples:\n"
         "  stmpc sweep scenarios/drone.toml --K 0.001,0.05,0.3 --T-max 5,10 --runs 20 "
         "--out results/sweep\n"
         "  stmpc sweep scenarios/drone.toml --robust-first-step both --disturbance "
         "uniform,vertex\n"
-        "  stmpc sweep scenarios/drone.toml --mode periodic,open_loop --runs 20",
+        "  stmpc sweep scenarios/drone.toml --mode periodic,open_loop --runs 20\n"
+        "  stmpc sweep drone --K 0.05,0.3 --runs 20 --dask-local 2      # a Dask LocalCluster\n"
+        "  stmpc sweep drone --runs 200 --dask-scheduler tcp://scheduler:8786",
     )
     sweep_parser(parser)
     parser.set_defaults(handler=_cmd_sweep)

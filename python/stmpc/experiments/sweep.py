@@ -24,7 +24,9 @@ Ray works through a three-line adapter (``ObjectRef.future()`` is a
         def submit(self, fn, /, *args, **kwargs):
             return ray.remote(fn).remote(*args, **kwargs).future()
 
-The workers need ``stmpc`` importable; the executor passed in is not shut down.
+The workers need ``stmpc`` importable; the executor passed in is not shut down. From the command
+line, ``stmpc sweep --dask-scheduler ADDRESS`` and ``--dask-local N`` do the same
+(:mod:`stmpc.experiments.cluster`, which also shows the Ray adapter in full).
 
 **Resuming.** With ``results=<prefix>`` every finished run is appended to ``<prefix>.csv`` and
 ``<prefix>.jsonl`` (:class:`~stmpc.experiments.results_io.ResultsStore`: whole lines, fsync-ed,
@@ -619,7 +621,9 @@ def sweep_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
         epilog="examples:\n"
                "  stmpc sweep scenarios/drone.toml --K 0.001,0.05,0.3 --T-max 5,10 --runs 20 "
                "--out results/sweep\n"
-               "  stmpc sweep scenarios/drone.toml --mode periodic --robust-first-step off",
+               "  stmpc sweep scenarios/drone.toml --mode periodic --robust-first-step off\n"
+               "  stmpc sweep drone --K 0.05,0.3 --runs 20 --dask-local 2\n"
+               "  stmpc sweep drone --runs 200 --dask-scheduler tcp://scheduler:8786",
     )
     parser.add_argument("scenario", type=Path, metavar="SCENARIO",
                         help="scenario file, or the name of a packaged scenario (drone)")
@@ -646,6 +650,13 @@ def sweep_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
                         help="set backend for beliefs and checks (default python)")
     parser.add_argument("--workers", type=int, default=None,
                         help="worker processes (default: all cores; 1 = this process)")
+    dask = parser.add_mutually_exclusive_group()
+    dask.add_argument("--dask-scheduler", default=None, metavar="ADDRESS",
+                      help="run on the Dask cluster whose scheduler is at ADDRESS "
+                           "(tcp://host:8786); --workers is then ignored")
+    dask.add_argument("--dask-local", type=argtypes.positive_int, default=None, metavar="N",
+                      help="run on a Dask LocalCluster of N worker processes started for "
+                           "this sweep")
     parser.add_argument("--cache-dir", type=Path, default=None,
                         help="feasible-set cache (default: $STMPC_CACHE_DIR or ~/.cache/stmpc)")
     parser.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
@@ -726,9 +737,13 @@ def _sweep_command(args: argparse.Namespace, keys: set[RunKey]) -> int:
     chash = config_hash(scenario)
     keys.update(run_key(scenario.name, chash, cell, seed)
                 for cell in sweep.cells for seed in sweep.seeds)
-    outcome = run_sweep(scenario, sweep, results=args.out, workers=args.workers,
-                        progress=args.progress, cache_dir=args.cache_dir,
-                        backend=getattr(args, "backend", "python"))
+    from stmpc.experiments.cluster import dask_executor
+
+    with dask_executor(getattr(args, "dask_scheduler", None),
+                       getattr(args, "dask_local", None)) as executor:
+        outcome = run_sweep(scenario, sweep, results=args.out, workers=args.workers,
+                            executor=executor, progress=args.progress,
+                            cache_dir=args.cache_dir, backend=getattr(args, "backend", "python"))
     summary = summarize_cells(outcome.records)
     if args.json:
         print(json.dumps({"summary": summary, "computed": outcome.computed,
