@@ -1,0 +1,64 @@
+"""The examples run, and the documentation site's pages, figures and API modules exist."""
+
+from __future__ import annotations
+
+import importlib
+import importlib.util
+import re
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+DOCS = ROOT / "docs"
+
+
+def test_tutorial_notebook_executes_with_its_figures(tmp_path, monkeypatch):
+    nbformat = pytest.importorskip("nbformat")
+    nbclient = pytest.importorskip("nbclient")
+    monkeypatch.setenv("STMPC_CACHE_DIR", str(tmp_path / "cache"))  # the kernel inherits it
+    notebook = nbformat.read(ROOT / "examples" / "tutorial.ipynb", as_version=4)
+    client = nbclient.NotebookClient(notebook, timeout=180, kernel_name="python3",
+                                     resources={"metadata": {"path": str(tmp_path)}})
+    client.execute()
+    outputs = [o for c in notebook.cells if c.cell_type == "code" for o in c.outputs]
+    assert not [o for o in outputs if o.output_type == "error"]
+    text = "".join(o.get("text", "") for o in outputs if o.output_type == "stream")
+    assert "optimal cost 0.932803 robustness 0.1500" in text  # DESIGN.md §4 reference value
+    assert "every piece inside its feasible set: True" in text
+    assert "satisfied 100%" in text
+    images = [o for o in outputs if "image/png" in o.get("data", {})]
+    assert len(images) == 2
+
+
+@pytest.mark.slow
+def test_dask_sweep_example_matches_the_serial_sweep(tmp_path, monkeypatch, capsys):
+    pytest.importorskip("distributed")
+    monkeypatch.setenv("STMPC_CACHE_DIR", str(tmp_path / "cache"))
+    spec = importlib.util.spec_from_file_location("example_dask_sweep",
+                                                  ROOT / "examples" / "dask_sweep.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    assert module.main(["--runs", "2"]) == 0
+    assert "records identical to the serial sweep: True" in capsys.readouterr().out
+
+
+def _nav_pages() -> set[str]:
+    text = (ROOT / "mkdocs.yml").read_text()
+    return set(re.findall(r"([\w/-]+\.md)\s*$", text, flags=re.M))
+
+
+def test_every_docs_page_is_in_the_nav_and_every_image_exists():
+    pages = {str(p.relative_to(DOCS)) for p in DOCS.rglob("*.md")}
+    assert pages == _nav_pages()
+    for page in pages:
+        for image in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", (DOCS / page).read_text()):
+            assert (DOCS / page).parent.joinpath(image).is_file(), (page, image)
+
+
+def test_every_api_page_names_an_importable_module():
+    modules = [m for page in (DOCS / "api").glob("*.md")
+               for m in re.findall(r"^::: ([\w.]+)", page.read_text(), flags=re.M)]
+    assert len(modules) >= 15
+    for name in modules:
+        importlib.import_module(name)
