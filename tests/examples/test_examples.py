@@ -52,7 +52,10 @@ def test_every_docs_page_is_in_the_nav_and_every_image_exists():
     pages = {str(p.relative_to(DOCS)) for p in DOCS.rglob("*.md")}
     assert pages == _nav_pages()
     for page in pages:
-        for image in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", (DOCS / page).read_text()):
+        text = (DOCS / page).read_text()
+        images = re.findall(r"!\[[^\]\n]*\]\(([^)\n]+)\)", text)  # Markdown: one line each
+        assert len(images) == text.count("!["), page
+        for image in images:
             assert (DOCS / page).parent.joinpath(image).is_file(), (page, image)
 
 
