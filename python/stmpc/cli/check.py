@@ -8,6 +8,7 @@ from typing import Any
 
 from stmpc.cli.common import (
     EXIT_OK,
+    SCENARIO_HELP,
     cost_text,
     set_text,
     subparser,
@@ -25,7 +26,7 @@ def _add_check_parser(subparsers: Any) -> None:
         "examples:\n  stmpc check scenarios/drone.toml\n  stmpc check scenarios/planar.toml\n"
         "  stmpc check scenarios/drone.toml --backend julia   # is the Julia backend usable?",
     )
-    parser.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="scenario file")
+    parser.add_argument("scenario", type=Path, metavar="SCENARIO", help=SCENARIO_HELP)
     parser.add_argument("--backend", choices=BACKENDS, default=None,
                         help="also create this set backend for the scenario and report whether "
                              "it works (fails fast with instructions when Julia is missing)")

@@ -15,6 +15,10 @@ EXIT_OK = 0
 EXIT_INFEASIBLE = 1
 EXIT_ERROR = 2
 
+#: Help of every SCENARIO argument.
+SCENARIO_HELP = ("scenario file (TOML), or the name of a packaged scenario such as drone "
+                 "('stmpc scenarios' lists them)")
+
 
 def subparser(subparsers: Any, name: str, summary: str, description: str, epilog: str
                ) -> argparse.ArgumentParser:

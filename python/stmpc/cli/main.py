@@ -22,13 +22,16 @@ from stmpc.cli.check import _add_check_parser
 from stmpc.cli.common import EXIT_ERROR, EXIT_OK
 from stmpc.cli.plan import _add_plan_parser
 from stmpc.cli.plot import _add_plot_parser
+from stmpc.cli.plot_sets import _add_plot_sets_parser
 from stmpc.cli.run import _add_run_parser
+from stmpc.cli.scenarios import _add_scenarios_parser
 from stmpc.cli.sweep import _add_sweep_parser
 from stmpc.errors import StmpcError
 
 #: The sub-commands, each an ``_add_<name>_parser(subparsers)`` registering its handler.
 _COMMANDS: tuple[Callable[[Any], None], ...] = (
     _add_check_parser, _add_plan_parser, _add_run_parser, _add_plot_parser, _add_sweep_parser,
+    _add_plot_sets_parser, _add_scenarios_parser,
 )
 
 
@@ -43,7 +46,9 @@ examples:
   stmpc check scenarios/drone.toml
   stmpc plan scenarios/drone.toml --K 0.3 --json
   stmpc run scenarios/drone.toml --K 0.05 --runs 20 --out results/drone.json
-  stmpc plot results/drone.json --out results/drone.png
+  stmpc plot results/drone.json --out results/drone.png --state z,vz --inputs
+  stmpc plot-sets drone --t 3 --run results/drone.json --out results/sets.png
+  stmpc scenarios
   stmpc sweep scenarios/drone.toml --K 0.001,0.05,0.3 --T-max 5,10 --out results/sweep
 
 'stmpc COMMAND --help' describes each command. Section numbers (DESIGN.md §3.7, ...) refer to

@@ -13,6 +13,7 @@ from stmpc.cli import argtypes
 from stmpc.cli.common import (
     EXIT_INFEASIBLE,
     EXIT_OK,
+    SCENARIO_HELP,
     json_value,
     number_text,
     subparser,
@@ -36,7 +37,7 @@ def _add_plan_parser(subparsers: Any) -> None:
         "exit codes: 0 solved, 1 infeasible (the largest reachable robustness is printed),\n"
         "2 usage or scenario error",
     )
-    parser.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="scenario file")
+    parser.add_argument("scenario", type=Path, metavar="SCENARIO", help=SCENARIO_HELP)
     parser.add_argument("--K", type=argtypes.nonnegative, default=None,
                         help="robustness threshold (default: controller.K of the scenario)")
     parser.add_argument("--t", type=argtypes.nonnegative_int, default=0,

@@ -12,6 +12,7 @@ from stmpc.cli import argtypes
 from stmpc.cli.common import (
     EXIT_INFEASIBLE,
     EXIT_OK,
+    SCENARIO_HELP,
     json_value,
     subparser,
 )
@@ -31,7 +32,7 @@ def _add_run_parser(subparsers: Any) -> None:
         "  stmpc run scenarios/drone.toml --mode periodic --json\n"
         "exit codes: 0 every run satisfied the task, 1 some run did not, 2 usage error",
     )
-    parser.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="scenario file")
+    parser.add_argument("scenario", type=Path, metavar="SCENARIO", help=SCENARIO_HELP)
     parser.add_argument("--K", type=argtypes.nonnegative, default=None,
                         help="robustness threshold (default: controller.K of the scenario)")
     parser.add_argument("--T-max", type=argtypes.positive_int, default=None, dest="T_max",

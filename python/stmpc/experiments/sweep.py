@@ -24,7 +24,9 @@ Ray works through a three-line adapter (``ObjectRef.future()`` is a
         def submit(self, fn, /, *args, **kwargs):
             return ray.remote(fn).remote(*args, **kwargs).future()
 
-The workers need ``stmpc`` importable; the executor passed in is not shut down.
+The workers need ``stmpc`` importable; the executor passed in is not shut down. From the command
+line, ``stmpc sweep --dask-scheduler ADDRESS`` and ``--dask-local N`` do the same
+(:mod:`stmpc.experiments.cluster`, which also shows the Ray adapter in full).
 
 **Resuming.** With ``results=<prefix>`` every finished run is appended to ``<prefix>.csv`` and
 ``<prefix>.jsonl`` (:class:`~stmpc.io.results_io.ResultsStore`: whole lines, fsync-ed,
