@@ -3,7 +3,7 @@
 A :class:`Sweep` is a list of :class:`Cell` s (one set of controller settings each) and a list of
 seeds; :func:`run_sweep` simulates every ``(cell, seed)`` with
 :class:`~stmpc.control.closed_loop.SelfTriggeredController` and returns one
-:class:`~stmpc.experiments.results_io.RunRecord` per run, sorted by key.
+:class:`~stmpc.experiments.results_db.RunRecord` per run, sorted by key.
 
 **Parallelism.** Runs go to a :class:`concurrent.futures.Executor` passed in (default a
 ``ProcessPoolExecutor`` with ``os.cpu_count()`` workers; ``workers=1`` runs in this process).
@@ -15,7 +15,7 @@ objects can be plugged in without code changes, e.g. a Dask cluster::
 
     from dask.distributed import Client
     client = Client("tcp://scheduler:8786")          # or Client(LocalCluster(...))
-    run_sweep(scenario, sweep, results="results/big", executor=client.get_executor())
+    run_sweep(scenario, sweep, results="results/big.sqlite", executor=client.get_executor())
 
 Ray works through a three-line adapter (``ObjectRef.future()`` is a
 ``concurrent.futures.Future``)::
@@ -26,14 +26,16 @@ Ray works through a three-line adapter (``ObjectRef.future()`` is a
 
 The workers need ``stmpc`` importable; the executor passed in is not shut down.
 
-**Resuming.** With ``results=<prefix>`` every finished run is appended to ``<prefix>.csv`` and
-``<prefix>.jsonl`` (:class:`~stmpc.experiments.results_io.ResultsStore`: whole lines, fsync-ed,
-checksummed; a half-written trailing line ignored) and a restarted sweep skips every run whose
-key is already there. The key is scenario name, :func:`config_hash`, mode, robust first step,
-disturbance, K, T_max and seed.
+**Resuming.** With ``results=<database>`` (an SQLite file, e.g. ``results/sweep.sqlite``; a
+path without suffix gets ``.sqlite``) every finished run is written to the database in a
+transaction of its own (:class:`~stmpc.experiments.results_db.ResultsStore`) and a restarted
+sweep skips every run whose key is already there. The key is scenario name,
+:func:`config_hash`, mode, robust first step, disturbance, K, T_max and seed. One sweep writes
+a database at a time (a second one is refused); ``stmpc export`` writes it as CSV or JSON
+lines.
 
-**Stopping.** A run is kept once both of its lines are written, whatever stops the sweep
-afterwards (SIGKILL included). On Ctrl-C (``KeyboardInterrupt``) the jobs not started are
+**Stopping.** A run is kept once its transaction commits, whatever stops the sweep afterwards
+(SIGKILL included). On Ctrl-C (``KeyboardInterrupt``) the jobs not started are
 cancelled, the ones running get :data:`INTERRUPT_GRACE` seconds to finish and be written, the
 remaining workers are killed, and ``KeyboardInterrupt`` is raised again; ``stmpc sweep`` then
 prints ``interrupted; N runs kept, resume with the same command`` and exits with 130 (143 on
@@ -82,7 +84,7 @@ import numpy as np
 
 from stmpc import argtypes
 from stmpc.errors import StmpcError
-from stmpc.experiments.results_io import (
+from stmpc.experiments.results_db import (
     ResultsStore,
     RunKey,
     RunRecord,
@@ -178,7 +180,7 @@ def config_hash(scenario: Scenario) -> str:
 
 
 def run_key(scenario_name: str, chash: str, cell: Cell, seed: int) -> RunKey:
-    """The resume key of one run (in the order of ``results_io.KEY_COLUMNS``)."""
+    """The resume key of one run (in the order of ``results_db.KEY_COLUMNS``)."""
     return (scenario_name, chash, cell.mode, cell.robust_first_step, cell.disturbance, cell.K,
             cell.T_max, int(seed))
 
@@ -442,11 +444,13 @@ def run_sweep(scenario: Scenario, sweep: Sweep, *, results: str | Path | None = 
               chunk_size: int | None = None) -> SweepOutcome:
     """Simulate every run of ``sweep`` on ``scenario`` (module docstring for the details).
 
-    ``results``: prefix of the results files (resumable); ``None`` keeps everything in memory.
+    ``results``: the results database (resumable; a path without suffix gets ``.sqlite``);
+    ``None`` keeps everything in memory.
     ``executor``: where runs go (not shut down here); default a ``ProcessPoolExecutor`` with
     ``workers`` (default ``os.cpu_count()``) processes, or this process when ``workers == 1``.
     ``progress``: a tqdm bar with ETA on stderr (default: only when stderr is a terminal).
-    ``keep_runs``: also return the full run dictionaries (resumed ones read from the JSONL).
+    ``keep_runs``: also return the full run dictionaries (resumed ones read from the
+    database).
     ``chunk_size``: seeds per job (default: about eight jobs per worker, at most
     :data:`MAX_CHUNK`; one when running in this process). Results are written as each job
     completes.
@@ -618,7 +622,7 @@ def sweep_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog="examples:\n"
                "  stmpc sweep scenarios/drone.toml --K 0.001,0.05,0.3 --T-max 5,10 --runs 20 "
-               "--out results/sweep\n"
+               "--out results/sweep.sqlite\n"
                "  stmpc sweep scenarios/drone.toml --mode periodic --robust-first-step off",
     )
     parser.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help="scenario file")
@@ -639,8 +643,9 @@ def sweep_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
                              "simulation.disturbance)")
     parser.add_argument("--robust-first-step", choices=("on", "off", "both"), default=None,
                         help="DESIGN.md §3.7 constraint (default: controller setting)")
-    parser.add_argument("--out", type=Path, default=None, metavar="PREFIX",
-                        help="results files PREFIX.csv / PREFIX.jsonl (resumed when present)")
+    parser.add_argument("--out", type=Path, default=None, metavar="RESULTS",
+                        help="results database, e.g. results/sweep.sqlite (.sqlite appended "
+                             "when there is no suffix; resumed when present)")
     parser.add_argument("--backend", choices=("python", "julia"), default="python",
                         help="set backend for beliefs and checks (default python)")
     parser.add_argument("--workers", type=int, default=None,
@@ -676,15 +681,13 @@ def _sigterm_as_interrupt() -> Iterator[None]:
 
 
 def _kept_runs(out: Path | None, keys: set[RunKey]) -> int:
-    """How many runs of ``keys`` the results files at ``out`` hold (quietly)."""
+    """How many runs of ``keys`` the results database at ``out`` holds (quietly)."""
     if out is None or not keys:
         return 0
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        try:
-            return sum(key in keys for key in ResultsStore(out).records())
-        except (StmpcError, OSError):
-            return 0
+    try:
+        return sum(key in keys for key in ResultsStore(out).records())
+    except (StmpcError, OSError):
+        return 0
 
 
 def sweep_main(argv: Sequence[str] | None = None, *,
