@@ -1,9 +1,11 @@
-"""The sweep runner: resume, determinism across executors and worker counts, CSV schema,
-half-written lines, failures, the command-line entry, and the per-cell summary."""
+"""The sweep runner: resume, determinism across executors and worker counts, the exported
+CSV's schema, a run missing from the database, failures, the command-line entry, and the
+per-cell summary."""
 
 from __future__ import annotations
 
 import csv
+import sqlite3
 from dataclasses import replace
 from pathlib import Path
 
@@ -11,7 +13,7 @@ import numpy as np
 import pytest
 
 from stmpc.control.closed_loop import RunOptions, SelfTriggeredController
-from stmpc.experiments.results_io import COLUMNS, ResultsStore, RunRecord
+from stmpc.experiments.results_db import COLUMNS, ResultsStore, RunRecord, export_csv
 from stmpc.experiments.sweep import (
     Cell,
     Sweep,
@@ -72,6 +74,7 @@ def test_records_agree_with_a_direct_run_and_the_schema(drone, cache_dir, refere
     np.testing.assert_array_equal(reference.runs[record.key]["states"], direct.states)
 
     run_sweep(drone, small_sweep(), results=tmp_path / "runs", workers=1, cache_dir=cache_dir)
+    assert export_csv(tmp_path / "runs.sqlite", tmp_path / "runs.csv") == 20
     with open(tmp_path / "runs.csv", newline="") as handle:
         rows = list(csv.DictReader(handle))
     assert tuple(rows[0]) == COLUMNS and len(rows) == 20
@@ -117,21 +120,21 @@ def test_same_rows_with_one_and_two_workers_and_any_chunking(drone, cache_dir, r
     assert rows == sorted(tuple(r.to_row()[:-1]) for r in reference.records)
 
 
-def test_truncated_trailing_line_is_ignored_and_the_run_redone(drone, cache_dir, reference,
-                                                               tmp_path):
-    prefix = tmp_path / "runs"
-    run_sweep(drone, small_sweep(), results=prefix, workers=1, cache_dir=cache_dir)
-    csv_path = prefix.with_name("runs.csv")
-    data = csv_path.read_bytes()
-    csv_path.write_bytes(data[: len(data) - 5])  # killed while writing the last row
-    store = ResultsStore(prefix)
+def test_a_run_missing_from_the_database_is_redone(drone, cache_dir, reference, tmp_path):
+    path = tmp_path / "runs.sqlite"
+    run_sweep(drone, small_sweep(), results=path, workers=1, cache_dir=cache_dir)
+    with sqlite3.connect(path) as db:  # as if killed before the last run's commit
+        db.execute("DELETE FROM runs WHERE mode = 'open_loop' AND seed = 3")
+    db.close()
+    store = ResultsStore(path)
     assert len(store.records()) == 19
-    resumed = run_sweep(drone, small_sweep(), results=prefix, workers=1, cache_dir=cache_dir)
+    resumed = run_sweep(drone, small_sweep(), results=path, workers=1, cache_dir=cache_dir,
+                        keep_runs=True)
     assert (resumed.resumed, resumed.computed) == (19, 1)
     assert untimed(resumed.records) == untimed(reference.records)
-    lines = csv_path.read_text().splitlines()
-    assert len(lines) == 21 and all(len(next(csv.reader([ln]))) == len(COLUMNS)
-                                    for ln in lines)
+    assert store.count() == 20
+    for key, run in store.runs().items():
+        assert untimed_run(run) == untimed_run(reference.runs[key])
 
 
 def test_dask_local_cluster_executor_gives_the_same_records(drone, cache_dir, reference):

@@ -1,27 +1,32 @@
-"""Results files under faults: torn tails, corrupted bytes, unpaired lines, other schemas,
-a second writer, interrupted standalone writes. Every skipped line must be reported by a
-warning naming its file, and nothing corrupted may ever be read as a finished run."""
+"""Results database under faults: a writer killed mid-transaction or holding the lock, a
+truncated or damaged file, a file that is not a database, another application's database,
+another schema, a second writer, an interrupted export. Nothing damaged may ever be read as a
+finished run, and a file that is refused is left unchanged."""
 
 from __future__ import annotations
 
-import json
+import os
 import re
-import shutil
-import warnings
+import signal
+import sqlite3
+import subprocess
+import sys
+import textwrap
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from stmpc.errors import StmpcError
-from stmpc.experiments import results_io
-from stmpc.experiments.results_io import (
-    COLUMNS,
-    KEY_COLUMNS,
+from stmpc.experiments import results_db
+from stmpc.experiments.results_db import (
+    APPLICATION_ID,
     ResultsStore,
     RunRecord,
-    write_records_csv,
+    export_csv,
 )
+
+PYTHON_DIR = Path(results_db.__file__).resolve().parents[2]
 
 
 def record(seed: int, cost: float = 0.8) -> RunRecord:
@@ -31,139 +36,88 @@ def record(seed: int, cost: float = 0.8) -> RunRecord:
                      satisfied=True, events="", wall_time=0.01 * seed)
 
 
-def run_of(seed: int) -> dict:
-    return {"seed": seed, "states": [[6.0 + seed / 3, 0.25], [7.0, -1 / 3]], "inputs": [0.5]}
+def run_of(seed: int, length: int = 2) -> dict:
+    return {"seed": seed, "states": [[6.0 + seed / 3 + i, 0.25] for i in range(length)],
+            "inputs": [0.5]}
 
 
 WRITTEN = {record(s).key: record(s) for s in range(5)}
 
 
-def write_store(prefix: Path, seeds=range(5)) -> ResultsStore:
-    store = ResultsStore(prefix)
-    with store:
+def write_store(path: Path, seeds=range(5), length: int = 2) -> ResultsStore:
+    with ResultsStore(path) as store:
         for s in seeds:
-            store.append(record(s), run_of(s))
+            store.append(record(s), run_of(s, length))
     return store
-
-
-def read_quietly(store: ResultsStore) -> tuple[dict, list[str]]:
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        got = store.records()
-    return got, [str(w.message) for w in caught if issubclass(w.category, RuntimeWarning)]
 
 
 def names(path: Path) -> str:
     return re.escape(str(path))
 
 
-def test_a_corrupted_csv_row_is_skipped_with_a_warning_and_its_run_redone(tmp_path):
-    store = write_store(tmp_path / "runs")
-    lines = store.csv_path.read_text().splitlines(keepends=True)
-    lines[3] = lines[3].replace(",4.0,", ",4.5,", 1)  # well formed: only the checksum sees it
-    store.csv_path.write_text("".join(lines))
-    with pytest.warns(RuntimeWarning, match=names(store.csv_path) + r".*1 corrupted row.*line 4"):
-        got = store.records()
-    assert sorted(r.seed for r in got.values()) == [0, 1, 3, 4]
-    assert store.ignored_lines == 1
-    with store:
-        store.append(record(2), run_of(2))
-    got, messages = read_quietly(store)
-    assert got == WRITTEN
-    assert messages == [f"{store.csv_path}: 1 corrupted row(s) skipped (line 4); their runs "
-                        "count as not done"]
+def integrity(path: Path) -> list:
+    db = sqlite3.connect(path)
+    try:
+        return db.execute("PRAGMA integrity_check").fetchall()
+    finally:
+        db.close()
 
 
-def test_a_corrupted_json_line_unpairs_its_row_and_both_are_reported(tmp_path):
-    store = write_store(tmp_path / "runs")
-    lines = store.jsonl_path.read_bytes().split(b"\n")
-    lines[1] = lines[1].replace(b"7.0", b"7.5")  # valid JSON, wrong content
-    json.loads(lines[1])
-    store.jsonl_path.write_bytes(b"\n".join(lines))
-    got, messages = read_quietly(store)
-    assert 1 not in {r.seed for r in got.values()} and len(got) == 4
-    assert any(str(store.jsonl_path) in m and "corrupted line" in m for m in messages)
-    assert any(str(store.csv_path) in m and "no valid JSON line" in m for m in messages)
-    with pytest.warns(RuntimeWarning, match=names(store.jsonl_path)):
-        assert 1 not in {k[-1] for k in store.runs()}
+def run_python(code: str) -> subprocess.CompletedProcess:
+    env = {**os.environ, "PYTHONPATH": str(PYTHON_DIR)}
+    return subprocess.run([sys.executable, "-c", textwrap.dedent(code)], env=env,
+                          capture_output=True, timeout=60)
 
 
-def test_a_format_2_line_without_its_checksum_field_is_not_taken_as_legacy(tmp_path):
-    store = write_store(tmp_path / "runs", [0])
-    store.jsonl_path.write_bytes(store.jsonl_path.read_bytes().replace(b'"sha256"', b'"sha257"'))
-    got, messages = read_quietly(store)
-    assert got == {} and any("corrupted line" in m for m in messages)
+KILLED_WRITER = """
+    import os, signal
+    from stmpc.experiments import results_db
+    from stmpc.experiments.results_db import ResultsStore, RunRecord
+
+    store = ResultsStore({path!r}).open()
+    store.append(RunRecord("drone", "abc", "self_triggered", True, 0.15, 5, 0, "uniform", 5,
+                           4.0, 0.8, 0.1, True, "", 0.0), {{"seed": 0}})
+    db = store._db
+    db.execute("PRAGMA cache_size=1")  # a small cache: the transaction spills to the WAL
+    db.execute("BEGIN IMMEDIATE")
+    for seed in range(1, 4):
+        values = [*results_db._to_sql(RunRecord("drone", "abc", "self_triggered", True, 0.15,
+                                                5, seed, "uniform", 5, 4.0, 0.8, 0.1, True, "",
+                                                0.0)), "[" + "1.5," * 40000 + "1.5]"]
+        db.execute(results_db._INSERT, values)
+    os.kill(os.getpid(), signal.SIGKILL)
+"""
 
 
-def test_torn_tails_are_reported_once_and_cut_before_appending(tmp_path):
-    store = write_store(tmp_path / "runs")
-    data = store.jsonl_path.read_bytes()
-    store.jsonl_path.write_bytes(data + data[:40])  # killed while writing a sixth line
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        assert store.records() == WRITTEN
-        store.open().close()
-    messages = [str(w.message) for w in caught]
-    assert len(messages) == 1 and "half-written line (40 bytes" in messages[0]
-    assert str(store.jsonl_path) in messages[0]
-    assert store.jsonl_path.read_bytes() == data
-    with pytest.warns(RuntimeWarning, match="cut off a half-written last line"):
-        store.csv_path.write_bytes(store.csv_path.read_bytes() + b"drone,abc")
-        ResultsStore(tmp_path / "runs").open().close()  # a fresh store has not reported it
-    assert read_quietly(store) == (WRITTEN, [])
+def test_a_writer_killed_mid_transaction_leaves_only_its_committed_runs(tmp_path):
+    path = tmp_path / "runs.sqlite"
+    proc = run_python(KILLED_WRITER.format(path=str(path)))
+    assert proc.returncode == -signal.SIGKILL, proc.stderr.decode()
+    wal = path.with_name("runs.sqlite-wal")
+    assert wal.stat().st_size > 100_000  # uncommitted frames were written
+    store = ResultsStore(path)
+    assert [k[-1] for k in store.records()] == [0]
+    assert store.runs() == {record(0).key: {"seed": 0}}
+    with store:  # the killed writer's lock died with it
+        for s in range(1, 4):
+            store.append(record(s), run_of(s))
+    assert sorted(k[-1] for k in store.records()) == [0, 1, 2, 3]
+    assert integrity(path) == [("ok",)] and not wal.exists()
 
 
-def test_a_csv_row_without_its_json_line_is_reported(tmp_path):
-    store = write_store(tmp_path / "runs", [0])
-    with open(store.csv_path, "a") as handle:
-        handle.write(",".join(record(1).to_row()) + "\n")
-    with pytest.warns(RuntimeWarning, match=names(store.csv_path) + ".*no valid JSON line"):
-        assert [r.seed for r in store.records().values()] == [0]
-
-
-@pytest.mark.parametrize("header", [
-    ",".join(COLUMNS[:-1]),                 # an older version without wall_time
-    ",".join(COLUMNS) + ",extra",           # a newer one
-    "time,altitude,velocity",               # not a results file at all
-])
-def test_csv_of_another_schema_is_refused_naming_the_file(tmp_path, header):
-    store = ResultsStore(tmp_path / "runs")
-    store.csv_path.write_text(header + "\n" + ",".join(["1"] * header.count(",")) + "1\n")
-    before = store.csv_path.read_bytes()
-    with pytest.raises(StmpcError, match=names(store.csv_path) + ".*another results path"):
-        store.records()
-    with pytest.raises(StmpcError, match=names(store.csv_path)):
-        store.open()
-    assert store.csv_path.read_bytes() == before and store._jsonl_fd is None
-
-
-@pytest.mark.parametrize(("line", "what"), [
-    ({"time": 0, "z": 6.0}, "no field"),
-    ({**dict.fromkeys(KEY_COLUMNS, 1), "run": {}, "format": 3}, "format 3"),
-    ({**dict.fromkeys(KEY_COLUMNS, 1), "run": [1, 2]}, "'run' not an object"),
-    ({**dict.fromkeys(KEY_COLUMNS, 1), "K": "high", "run": {}}, "key fields"),
-])
-def test_json_lines_of_another_schema_are_refused_naming_the_file(tmp_path, line, what):
-    store = ResultsStore(tmp_path / "runs")
-    store.jsonl_path.write_text(json.dumps(line) + "\n")
-    before = store.jsonl_path.read_bytes()
-    with pytest.raises(StmpcError, match=names(store.jsonl_path) + ".*" + re.escape(what)):
-        store.records()
-    with pytest.raises(StmpcError, match=names(store.jsonl_path)):
-        store.open()
-    assert store.jsonl_path.read_bytes() == before and not store.csv_path.exists()
-
-
-def test_format_1_lines_without_checksums_still_read(tmp_path):
-    store = ResultsStore(tmp_path / "runs")
-    legacy = {c: getattr(record(3), c) for c in KEY_COLUMNS} | {"run": run_of(3)}
-    store.jsonl_path.write_text(json.dumps(legacy) + "\n")
-    store.csv_path.write_text(",".join(COLUMNS) + "\n" + ",".join(record(3).to_row()) + "\n")
-    assert read_quietly(store) == ({record(3).key: record(3)}, [])
-    with store:
-        store.append(record(4), run_of(4))
-    got, messages = read_quietly(store)
-    assert sorted(r.seed for r in got.values()) == [3, 4] and messages == []
+def test_a_writer_killed_while_holding_the_lock_does_not_block_the_next(tmp_path, monkeypatch):
+    path = tmp_path / "runs.sqlite"
+    proc = run_python(f"""
+        import os, signal
+        from stmpc.experiments.results_db import ResultsStore
+        ResultsStore({str(path)!r}).open()
+        os.kill(os.getpid(), signal.SIGKILL)
+    """)
+    assert proc.returncode == -signal.SIGKILL, proc.stderr.decode()
+    monkeypatch.setattr(ResultsStore, "lock_timeout", 0.1)
+    with ResultsStore(path) as store:
+        store.append(record(0), run_of(0))
+    assert list(store.records()) == [record(0).key]
 
 
 def test_a_second_writer_is_refused_until_the_first_closes(tmp_path, monkeypatch):
@@ -171,86 +125,161 @@ def test_a_second_writer_is_refused_until_the_first_closes(tmp_path, monkeypatch
     first = ResultsStore(tmp_path / "runs").open()
     try:
         second = ResultsStore(tmp_path / "runs")
-        with pytest.raises(StmpcError, match=names(second.jsonl_path) + ".*another process"):
+        with pytest.raises(StmpcError, match=names(second.path) + ".*another process"):
             second.open()
+        with pytest.raises(StmpcError, match="another process"):
+            second.remove()
         first.append(record(0), run_of(0))
     finally:
         first.close()
     with ResultsStore(tmp_path / "runs") as second:
         second.append(record(1), run_of(1))
-    assert sorted(r.seed for r in read_quietly(second)[0].values()) == [0, 1]
+    assert sorted(k[-1] for k in second.records()) == [0, 1]
 
 
-def test_every_truncation_point_reads_as_the_complete_runs_before_it(tmp_path):
-    """A process killed at any byte: what reads back is exactly the runs whose two lines are
-    both complete (never a partial one), and appending afterwards completes the store."""
-    source = write_store(tmp_path / "src")
-    csv_data, jsonl_data = source.csv_path.read_bytes(), source.jsonl_path.read_bytes()
+def test_a_second_writer_in_another_process_is_refused(tmp_path):
+    holder = ResultsStore(tmp_path / "runs").open()
+    try:
+        proc = run_python(f"""
+            from stmpc.experiments.results_db import ResultsStore
+            ResultsStore.lock_timeout = 0.2
+            ResultsStore({str(tmp_path / "runs")!r}).open()
+        """)
+    finally:
+        holder.close()
+    assert proc.returncode == 1 and b"being written by another process" in proc.stderr
+
+
+def test_every_truncation_point_is_refused_never_misread(tmp_path):
+    """A database cut at any byte (a copy interrupted, a full disk): reading it whole raises
+    StmpcError naming the file (cut at 0: an empty file, no runs), and a run is never read
+    with a wrong value."""
+    source = write_store(tmp_path / "src", range(40), length=60)  # rows over several pages
+    data = source.path.read_bytes()
+    assert len(data) > 8 * 4096
     rng = np.random.default_rng(11)
-    header = csv_data.index(b"\n") + 1
-    for cut in rng.integers(0, len(csv_data) + len(jsonl_data), size=60):
-        # the JSON line of a run is written before its CSV row: cut the interleaved stream
-        prefix = tmp_path / f"cut{cut}"
-        j_end = min(int(cut), len(jsonl_data))
-        j_lines = jsonl_data[:j_end].count(b"\n")
-        c_budget = max(0, int(cut) - len(jsonl_data))
-        c_end = header + min(c_budget, len(csv_data) - header) if j_lines else 0
-        c_end = min(c_end, header + sum(len(ln) + 1 for ln in csv_data[header:].split(b"\n")
-                                        [:j_lines]))
-        store = ResultsStore(prefix)
-        store.jsonl_path.write_bytes(jsonl_data[:j_end])
-        store.csv_path.write_bytes(csv_data[:c_end])
-        got, _ = read_quietly(store)
-        complete = min(j_lines, max(0, csv_data[:c_end].count(b"\n") - 1))
-        assert got == {record(s).key: record(s) for s in range(complete)}
-        with store:
-            for s in range(5):
-                if record(s).key not in got:
-                    store.append(record(s), run_of(s))
-        assert read_quietly(store) == (WRITTEN, [])
-
-
-def test_no_single_bit_flip_is_read_as_a_finished_run(tmp_path):
-    """Flip one bit anywhere in either file: the store either refuses the file (only for a
-    flip in the CSV header) or returns written records only, warning about whatever it lost."""
-    source = write_store(tmp_path / "src")
-    header_length = source.csv_path.read_bytes().index(b"\n")
-    rng = np.random.default_rng(5)
-    for trial in range(150):
-        prefix = tmp_path / f"flip{trial}"
-        store = ResultsStore(prefix)
-        shutil.copy(source.csv_path, store.csv_path)
-        shutil.copy(source.jsonl_path, store.jsonl_path)
-        target = store.csv_path if trial % 2 else store.jsonl_path
-        data = bytearray(target.read_bytes())
-        at = int(rng.integers(len(data)))
-        data[at] ^= 1 << int(rng.integers(8))
-        target.write_bytes(bytes(data))
-        try:
-            got, messages = read_quietly(store)
-        except StmpcError:
-            assert target == store.csv_path and at <= header_length
+    cuts = {0, *range(4096, len(data), 4096), *rng.integers(1, len(data), size=40).tolist()}
+    for cut in sorted(cuts):
+        store = ResultsStore(tmp_path / f"cut{cut}.sqlite")
+        store.path.write_bytes(data[:cut])
+        if cut == 0:
+            assert store.records() == {} and store.runs() == {}
             continue
-        for key, rec in got.items():
-            assert WRITTEN[key] == rec
-        assert len(got) == 5 or messages, (target.name, at)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            runs = store.runs(got)
-        assert all(run == run_of(key[-1]) for key, run in runs.items())
+        refused = names(store.path) + ".*(damaged|not an SQLite)"
+        with pytest.raises(StmpcError, match=refused):
+            store.runs()  # reads every page
+        try:
+            got = store.records()  # may not reach the lost pages: then it reads true runs
+        except StmpcError as exc:
+            assert re.match(refused, str(exc))
+        else:
+            assert got == {record(s).key: record(s) for s in range(40)}, cut
 
 
-def test_standalone_csv_is_written_atomically(tmp_path, monkeypatch):
-    path = tmp_path / "table.csv"
-    write_records_csv(path, WRITTEN.values())
-    before = path.read_bytes()
+@pytest.mark.parametrize("content", [
+    b"scenario,config_hash,mode\ndrone,abc,self_triggered\n",  # the CSV of an earlier version
+    b'{"scenario": "drone", "run": {}}\n',                   # a JSON line
+    bytes(range(256)) * 20,                                   # binary
+])
+def test_a_file_that_is_not_a_database_is_refused_and_left_unchanged(tmp_path, content):
+    path = tmp_path / "runs.sqlite"
+    path.write_bytes(content)
+    store = ResultsStore(path)
+    with pytest.raises(StmpcError, match=names(path) + ".*not an SQLite database"):
+        store.records()
+    with pytest.raises(StmpcError, match=names(path) + ".*not an SQLite database"):
+        store.open()
+    with pytest.raises(StmpcError, match=names(path)):
+        export_csv(path, tmp_path / "out.csv")
+    assert path.read_bytes() == content and store._db is None
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["runs.sqlite", "runs.sqlite.lock"]
+
+
+def foreign_database(path: Path, *, application_id: int = 0, user_version: int = 0,
+                     columns: str = "time REAL, altitude REAL") -> bytes:
+    db = sqlite3.connect(path)
+    db.execute(f"CREATE TABLE runs ({columns})")
+    db.execute("INSERT INTO runs VALUES (" + ", ".join("1" * (columns.count(",") + 1)) + ")")
+    db.execute(f"PRAGMA application_id={application_id}")
+    db.execute(f"PRAGMA user_version={user_version}")
+    db.commit()
+    db.close()
+    return path.read_bytes()
+
+
+@pytest.mark.parametrize(("kind", "message"), [
+    ({}, "of another application"),
+    ({"application_id": APPLICATION_ID, "user_version": 2}, "schema version 2"),
+    ({"application_id": APPLICATION_ID, "user_version": 1}, "with columns"),
+])
+def test_another_schema_is_refused_and_left_unchanged(tmp_path, kind, message):
+    path = tmp_path / "runs.sqlite"
+    before = foreign_database(path, **kind)
+    store = ResultsStore(path)
+    with pytest.raises(StmpcError, match=names(path) + ".*" + message):
+        store.records()
+    with pytest.raises(StmpcError, match=names(path) + ".*" + message):
+        store.open()
+    assert path.read_bytes() == before and store._db is None
+    assert integrity(path) == [("ok",)]
+
+
+def test_an_empty_database_of_another_tool_is_taken(tmp_path):
+    path = tmp_path / "runs.sqlite"
+    sqlite3.connect(path).close()  # `sqlite3 runs.sqlite .quit`: an empty file
+    assert ResultsStore(path).records() == {}
+    write_store(path, [0])
+    assert list(ResultsStore(path).records()) == [record(0).key]
+
+
+def test_a_damaged_page_is_refused_naming_the_file(tmp_path):
+    store = write_store(tmp_path / "runs.sqlite", range(40), length=60)
+    data = bytearray(store.path.read_bytes())
+    data[3 * 4096:4 * 4096] = b"\xff" * 4096  # a page overwritten
+    store.path.write_bytes(bytes(data))
+    for read in (store.records, store.runs):
+        with pytest.raises(StmpcError, match=names(store.path) + ".*damaged.*recover"):
+            read()
+
+
+def test_a_damaged_run_document_is_refused(tmp_path):
+    store = write_store(tmp_path / "runs.sqlite", [0, 1])
+    db = sqlite3.connect(store.path)
+    db.execute("UPDATE runs SET run = '{\"seed\": 1, \"sta' WHERE seed = 1")
+    db.commit()
+    db.close()
+    assert len(store.records()) == 2  # the columns are intact
+    with pytest.raises(StmpcError, match=names(store.path) + ".*damaged"):
+        store.runs()
+    assert store.runs([record(0).key]) == {record(0).key: run_of(0)}
+
+
+def test_a_value_of_the_wrong_kind_is_refused(tmp_path):
+    store = write_store(tmp_path / "runs.sqlite", [0, 1])
+    db = sqlite3.connect(store.path)
+    db.execute("UPDATE runs SET samples = 'many' WHERE seed = 1")
+    db.commit()
+    db.close()
+    with pytest.raises(StmpcError, match=names(store.path) + ".*damaged.*column samples"):
+        store.records()
+
+
+def test_an_interrupted_export_leaves_the_old_file(tmp_path, monkeypatch):
+    store = write_store(tmp_path / "runs.sqlite")
+    out = tmp_path / "table.csv"
+    assert export_csv(store.path, out) == 5
+    before = out.read_bytes()
+    with store:
+        store.append(record(9), run_of(9))
 
     def interrupted(fd):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(results_io.os, "fsync", interrupted)
+    monkeypatch.setattr(results_db.os, "fsync", interrupted)
     with pytest.raises(KeyboardInterrupt):
-        write_records_csv(path, [record(9)])
+        export_csv(store.path, out)
     monkeypatch.undo()
-    assert path.read_bytes() == before
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["table.csv"]
+    assert out.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["runs.sqlite", "runs.sqlite.lock",
+                                                          "table.csv"]
+    assert WRITTEN.keys() <= store.records().keys()

@@ -1,25 +1,24 @@
 """Real `stmpc sweep` processes stopped mid-sweep (SIGKILL, Ctrl-C to the process group,
 SIGTERM, a killed worker) and started again: the final records equal an uninterrupted sweep of
-the same seeds in every column but wall_time, no key is written twice, no finished run is
-redone, and no worker process outlives its sweep."""
+the same seeds in every column but wall_time, the database passes SQLite's integrity check, no
+finished run is redone, and no worker process outlives its sweep."""
 
 from __future__ import annotations
 
-import csv
 import os
 import signal
+import sqlite3
 import subprocess
 import sys
 import time
 import warnings
-from collections import Counter
 from dataclasses import replace
 from pathlib import Path
 
 import pytest
 
 from stmpc.errors import StmpcError
-from stmpc.experiments.results_io import KEY_COLUMNS, ResultsStore
+from stmpc.experiments.results_db import ResultsStore
 from stmpc.experiments.sweep import Sweep, run_sweep, sweep_main
 from stmpc.reach.feasible_sets import load_or_compute
 
@@ -73,18 +72,18 @@ def launch(tmp_path):
 
 
 def rows(prefix: Path) -> int:
-    path = prefix.with_name(prefix.name + ".csv")
-    return max(0, path.read_bytes().count(b"\n") - 1) if path.exists() else 0
+    """Runs committed so far (read beside the running sweep)."""
+    return ResultsStore(prefix).count()
 
 
 def wait_for_rows(proc: subprocess.Popen, prefix: Path, count: int) -> list[int]:
-    """Poll until the CSV has ``count`` rows; return the sweep's worker pids."""
+    """Poll until the database has ``count`` runs; return the sweep's worker pids."""
     deadline = time.monotonic() + 60
     while rows(prefix) < count:
         if proc.poll() is not None:
             pytest.fail(f"sweep ended early ({proc.returncode}): {proc.communicate()[1]!r}")
         assert time.monotonic() < deadline, "no progress"
-        time.sleep(0.003)
+        time.sleep(0.005)
     children = Path(f"/proc/{proc.pid}/task/{proc.pid}/children")
     return [int(pid) for pid in children.read_text().split()]
 
@@ -106,7 +105,7 @@ def assert_gone(pids: list[int], timeout: float = 5.0) -> None:
 
 def kept(prefix: Path) -> dict:
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # a torn tail after SIGKILL is legitimate
+        warnings.simplefilter("error")  # a database left by SIGKILL reads back quietly
         return ResultsStore(prefix).records()
 
 
@@ -121,9 +120,10 @@ def assert_complete_and_unique(prefix: Path, reference) -> None:
         final = store.records()
         runs = store.runs()
     assert untimed(final.values()) == untimed(reference.records)
-    with open(store.csv_path, newline="") as handle:
-        keys = Counter(tuple(row[c] for c in KEY_COLUMNS) for row in csv.DictReader(handle))
-    assert len(keys) == RUNS and max(keys.values()) == 1  # no key written twice
+    assert store.count() == RUNS  # one row per key (the primary key)
+    with sqlite3.connect(store.path) as db:
+        assert db.execute("PRAGMA integrity_check").fetchall() == [("ok",)]
+    db.close()
     for key, run in runs.items():
         expected = reference.runs[key]
         assert {k: v for k, v in run.items() if k not in TIMING_KEYS} == \
@@ -222,7 +222,7 @@ def reference_scenario():
 def test_a_second_sweep_on_the_same_results_is_refused(cache_dir, tmp_path, monkeypatch):
     monkeypatch.setattr(ResultsStore, "lock_timeout", 0.1)
     prefix = tmp_path / "runs"
-    holder = ResultsStore(prefix).open()  # a sweep writing these files
+    holder = ResultsStore(prefix).open()  # a sweep writing this database
     try:
         with pytest.raises(StmpcError, match="another process"):
             sweep_main([str(DRONE_FILE), *sweep_args(2), "--workers", "1", "--out", str(prefix),

@@ -196,6 +196,7 @@ _CREATE = (
 )
 _INSERT = (f"INSERT INTO runs ({', '.join(_TABLE_COLUMNS)}) "
            f"VALUES ({', '.join('?' * len(_TABLE_COLUMNS))})")
+_SELECT = f"SELECT {', '.join(COLUMNS)} FROM runs"
 _ORDER = f" ORDER BY {', '.join(KEY_COLUMNS)}"
 _BY_KEY = " WHERE " + " AND ".join(f"{c} = ?" for c in KEY_COLUMNS)
 
@@ -213,19 +214,25 @@ def _to_sql(record: RunRecord) -> list[Any]:
     return out
 
 
+#: What each kind of column may hold as read from SQLite (NULL only for NaN floats).
+_READ_TYPES: dict[str, tuple[type, ...]] = {
+    "str": (str,), "int": (int,), "bool": (int,), "float": (float, int, type(None))}
+
+
 def _record(row: tuple) -> RunRecord:
-    """A :class:`RunRecord` from the :data:`COLUMNS` values of one row."""
+    """A :class:`RunRecord` from the :data:`COLUMNS` values of one row; ``ValueError`` when a
+    value is not of its column's kind (a damaged file: SQLite does not check on reading)."""
     values: dict[str, Any] = {}
     for c, value in zip(COLUMNS, row, strict=False):
         kind = _FIELD_TYPES[c]
+        if not isinstance(value, _READ_TYPES[kind]) or kind == "bool" and value not in (0, 1):
+            raise ValueError(f"column {c} holds {value!r}")
         if kind == "float":
             values[c] = math.nan if value is None else float(value)
         elif kind == "bool":
             values[c] = bool(value)
-        elif kind == "int":
-            values[c] = int(value)
         else:
-            values[c] = str(value)
+            values[c] = value
     return RunRecord(**values)
 
 
@@ -252,13 +259,25 @@ def _error(path: Path, exc: sqlite3.Error) -> StmpcError:
     if "not a database" in text:
         return StmpcError(f"{path} is not an SQLite database ({text}), so not a results "
                           "database of stmpc; use another results path")
-    if "malformed" in text or "corrupt" in text:
-        return StmpcError(f"{path} is damaged ({text}); its runs may be recoverable with "
-                          f"`sqlite3 {path} .recover | sqlite3 NEW.sqlite`, else use another "
-                          "results path")
+    if any(word in text for word in ("malformed", "corrupt", "decode")):
+        return _damaged(path, text)
     if "locked" in text or "busy" in text:
         return StmpcError(f"{path} stayed locked for {BUSY_TIMEOUT:g} s ({text}); retry")
     return StmpcError(f"{path}: SQLite error: {text}")
+
+
+def _damaged(path: Path, what: str) -> StmpcError:
+    return StmpcError(f"{path} is damaged ({what}); its runs may be recoverable with "
+                      f"`sqlite3 {path} .recover | sqlite3 NEW.sqlite`, else use another "
+                      "results path")
+
+
+def _document(text: Any) -> dict:
+    """The run dictionary of a ``run`` value; ``ValueError`` when it is not a JSON object."""
+    document = json.loads(text) if isinstance(text, str) else None
+    if not isinstance(document, dict):
+        raise ValueError("a run document is not a JSON object")
+    return document
 
 
 class ResultsStore:
@@ -304,29 +323,28 @@ class ResultsStore:
     @contextlib.contextmanager
     def _reading(self) -> Iterator[sqlite3.Connection | None]:
         """The writer's connection when open, else a connection of its own that only reads
-        (``None``: no database yet, or one without the schema); SQLite errors become
-        :class:`StmpcError`."""
-        if self._db is not None:
-            try:
-                yield self._db
-            except sqlite3.Error as exc:
-                raise _error(self.path, exc) from None
-            return
-        if not self.path.exists():
+        (``None``: no database yet, or one without the schema). SQLite errors and values of
+        the wrong kind (``ValueError``) in the block become :class:`StmpcError`."""
+        if self._db is None and not self.path.exists():
             yield None
             return
-        db = None
+        db = self._db
         try:
-            # mode=rw: never creates the file; read-only when the file is write-protected.
-            # (A read-only connection would leave -wal / -shm files behind; the last
-            # connection to close removes them.)
-            db = sqlite3.connect(self.path.resolve().as_uri() + "?mode=rw", uri=True,
-                                 timeout=BUSY_TIMEOUT, isolation_level=None)
-            yield db if self._check_schema(db) else None
+            if db is None:
+                # mode=rw: never creates the file; read-only when the file is write-protected.
+                # (A read-only connection would leave -wal / -shm files behind; the last
+                # connection to close removes them.)
+                db = sqlite3.connect(self.path.resolve().as_uri() + "?mode=rw", uri=True,
+                                     timeout=BUSY_TIMEOUT, isolation_level=None)
+                yield db if self._check_schema(db) else None
+            else:
+                yield db
         except sqlite3.Error as exc:
             raise _error(self.path, exc) from None
+        except ValueError as exc:
+            raise _damaged(self.path, str(exc)) from None
         finally:
-            if db is not None:
+            if db is not None and db is not self._db:
                 db.close()
 
     # ----------------------------------------------------------------- reading
@@ -335,13 +353,12 @@ class ResultsStore:
         with self._reading() as db:
             if db is None:
                 return {}
-            rows = db.execute(f"SELECT {', '.join(COLUMNS)} FROM runs").fetchall()
-        records = (_record(row) for row in rows)
+            records = [_record(row) for row in db.execute(_SELECT)]
         return {r.key: r for r in records}
 
     def runs(self, keys: Iterable[RunKey] | None = None) -> dict[RunKey, dict]:
         """Full run dictionaries by key (all, or those of ``keys`` that are stored)."""
-        select = f"SELECT {', '.join(KEY_COLUMNS)}, run FROM runs"
+        select = f"SELECT {', '.join(COLUMNS)}, run FROM runs"
         out: dict[RunKey, dict] = {}
         with self._reading() as db:
             if db is None:
@@ -351,10 +368,8 @@ class ResultsStore:
             else:
                 rows = [row for key in keys
                         for row in db.execute(select + _BY_KEY, _key_values(key))]
-        for *key, text in rows:
-            key[3] = bool(key[3])
-            key[5] = float(key[5])
-            out[tuple(key)] = json.loads(text)  # type: ignore[index]
+            for row in rows:
+                out[_record(row).key] = _document(row[-1])
         return out
 
     def count(self) -> int:
@@ -364,13 +379,17 @@ class ResultsStore:
 
     def items(self, with_runs: bool = True) -> Iterator[tuple[RunRecord, str | None]]:
         """Every run sorted by key, as its record and the JSON text of its run dictionary
-        (``None`` without ``with_runs``); read in one snapshot, row by row."""
+        (checked to parse; ``None`` without ``with_runs``); read in one snapshot, row by
+        row."""
         columns = ", ".join(COLUMNS + (("run",) if with_runs else ()))
         with self._reading() as db:
             if db is None:
                 return
             for row in db.execute(f"SELECT {columns} FROM runs" + _ORDER):
-                yield _record(row), (row[-1] if with_runs else None)
+                text = row[-1] if with_runs else None
+                if text is not None:
+                    _document(text)
+                yield _record(row), text
 
     # ----------------------------------------------------------------- writing
     def open(self) -> ResultsStore:
