@@ -15,7 +15,8 @@ controller (``--paper``) — ``--runs`` seeded runs are simulated and counted:
 
 Claims checked (exit code 1 when one fails): with the robust first step every run satisfies
 the task and no Problem 1 is infeasible; in both modes every clean run satisfies the task.
-Writes ``<out>.csv`` / ``<out>.jsonl`` (resumable) and ``<out>.md``.
+Writes the results database ``<out>.sqlite`` (resumable; ``stmpc export`` turns it into CSV)
+and ``<out>.md``.
 
 Example::
 
@@ -46,7 +47,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--T-max", type=int, nargs="+", default=[5, 10], dest="T_max")
     parser.add_argument("--workers", type=int, default=None, help="default: all cores")
     parser.add_argument("--out", type=Path, default=ROOT / "results" / "theorem1",
-                        help="prefix of the results files (default results/theorem1)")
+                        help="prefix of the results database <out>.sqlite and the table "
+                             "<out>.md (default results/theorem1)")
     args = parser.parse_args(argv)
     start = time.perf_counter()
     scenario = load_scenario(args.scenario)

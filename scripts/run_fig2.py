@@ -6,9 +6,9 @@ step on, the default, and off, the paper's), with the spread across runs as a ±
 periodic MPC (re-solve at every instant, the scenario's robust-first-step setting) at the same
 K as the dashed reference.
 
-Writes ``<out>/fig2.png`` (6.4 × 4 in, 150 dpi), ``<out>/fig2.csv`` (the points) and the
-per-run files ``<out>/fig2_runs.{csv,jsonl}`` (reused with ``--resume``), and prints the wall
-time. Example::
+Writes ``<out>/fig2.png`` (6.4 × 4 in, 150 dpi), ``<out>/fig2.csv`` (the points), the per-run
+results database ``<out>/fig2_runs.sqlite`` (reused with ``--resume``) and its CSV export
+``<out>/fig2_runs.csv``, and prints the wall time. Example::
 
     python scripts/run_fig2.py --runs 20
 """
@@ -50,7 +50,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=None)
     p.add_argument("--out", type=Path, default=ROOT / "results", help="output folder")
     p.add_argument("--resume", action="store_true",
-                   help="keep the runs already in <out>/fig2_runs.* (default: start afresh)")
+                   help="keep the runs already in <out>/fig2_runs.sqlite (default: start "
+                        "afresh)")
     p.add_argument("--cache-dir", type=Path, default=None)
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None)
     return p
@@ -62,6 +63,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser().parse_args(argv)
     if args.runs < 1 or args.points < 2:
         raise SystemExit("need --runs >= 1 and --points >= 2")
+    from stmpc.experiments.results_db import ResultsStore, export_csv
     from stmpc.experiments.scenario_file import load_scenario
     from stmpc.experiments.sweep import Cell, Sweep, run_sweep, summarize_cells
     from stmpc.plotting import plot_cost_vs_threshold
@@ -76,12 +78,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     cells += [Cell(K, 1, "periodic", periodic_robust, dist) for K in grid]
     sweep = Sweep(tuple(cells), tuple(range(args.seed, args.seed + args.runs)))
     args.out.mkdir(parents=True, exist_ok=True)
-    prefix = args.out / "fig2_runs"
+    store = ResultsStore(args.out / "fig2_runs.sqlite")
     if not args.resume:
-        for suffix in (".csv", ".jsonl"):
-            prefix.with_name(prefix.name + suffix).unlink(missing_ok=True)
-    outcome = run_sweep(scenario, sweep, results=prefix, workers=args.workers,
+        store.remove()
+    outcome = run_sweep(scenario, sweep, results=store.path, workers=args.workers,
                         progress=args.progress, cache_dir=args.cache_dir)
+    export_csv(store.path, args.out / "fig2_runs.csv")
     for failure in outcome.failures:
         print(f"run {failure.key} failed:\n{failure.error}", file=sys.stderr)
     summary = summarize_cells(outcome.records)

@@ -10,9 +10,9 @@ recorded with ``T_max = T``), both with the scenario's robust-first-step setting
 τ̄ of a cell is the mean over its runs of each run's mean interval between trigger instants
 (the last interval ending at T).
 
-Writes ``<out>/table1.csv`` (tidy, one row per cell and controller), ``<out>/table1.md`` and the
-per-run files ``<out>/table1_runs.{csv,jsonl}`` (reused with ``--resume``); prints the Markdown
-table and its own wall time. Example::
+Writes ``<out>/table1.csv`` (tidy, one row per cell and controller), ``<out>/table1.md``, the
+per-run results database ``<out>/table1_runs.sqlite`` (reused with ``--resume``) and its CSV
+export ``<out>/table1_runs.csv``; prints the Markdown table and its own wall time. Example::
 
     python scripts/run_table1.py --runs 20 --workers 2
 """
@@ -57,7 +57,7 @@ def table_sweep(scenario, runs: int, disturbance: str, seed: int = 0):
 def table_rows(summary: Sequence[Mapping[str, Any]], horizon: int) -> list[dict[str, Any]]:
     """Tidy rows (:data:`CSV_COLUMNS`): the 16 self-triggered cells in Table I order (robust
     first step on, then off), then the baselines by K (periodic, open loop)."""
-    from stmpc.experiments.results_io import parse_events
+    from stmpc.experiments.results_db import parse_events
 
     index = {(s["mode"], s["robust_first_step"], s["K"], s["T_max"]): s for s in summary}
     rows = []
@@ -183,7 +183,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--disturbance", choices=("uniform", "vertex", "zero"), default="uniform")
     p.add_argument("--out", type=Path, default=ROOT / "results", help="output folder")
     p.add_argument("--resume", action="store_true",
-                   help="keep the runs already in <out>/table1_runs.* (default: start afresh)")
+                   help="keep the runs already in <out>/table1_runs.sqlite (default: start "
+                        "afresh)")
     p.add_argument("--cache-dir", type=Path, default=None, help="feasible-set cache folder")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                    help="progress bar (default: when stderr is a terminal)")
@@ -196,18 +197,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser().parse_args(argv)
     if args.runs < 1:
         raise SystemExit("--runs must be >= 1")
+    from stmpc.experiments.results_db import ResultsStore, export_csv
     from stmpc.experiments.scenario_file import load_scenario
     from stmpc.experiments.sweep import run_sweep, summarize_cells
 
     scenario = load_scenario(args.scenario)
     args.out.mkdir(parents=True, exist_ok=True)
-    prefix = args.out / "table1_runs"
+    store = ResultsStore(args.out / "table1_runs.sqlite")
     if not args.resume:
-        for suffix in (".csv", ".jsonl"):
-            prefix.with_name(prefix.name + suffix).unlink(missing_ok=True)
+        store.remove()
     sweep = table_sweep(scenario, args.runs, args.disturbance, args.seed)
-    outcome = run_sweep(scenario, sweep, results=prefix, workers=args.workers,
+    outcome = run_sweep(scenario, sweep, results=store.path, workers=args.workers,
                         progress=args.progress, cache_dir=args.cache_dir)
+    export_csv(store.path, args.out / "table1_runs.csv")
     rows = table_rows(summarize_cells(outcome.records), scenario.horizon)
     wall = time.perf_counter() - start
     workers = args.workers or os.cpu_count()

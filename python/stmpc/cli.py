@@ -44,7 +44,8 @@ examples:
   stmpc plan scenarios/drone.toml --K 0.3 --json
   stmpc run scenarios/drone.toml --K 0.05 --runs 20 --out results/drone.json
   stmpc plot results/drone.json --out results/drone.png
-  stmpc sweep scenarios/drone.toml --K 0.001,0.05,0.3 --T-max 5,10 --out results/sweep
+  stmpc sweep scenarios/drone.toml --K 0.001,0.05,0.3 --T-max 5,10 --out results/sweep.sqlite
+  stmpc export results/sweep.sqlite --csv results/sweep.csv
 
 'stmpc COMMAND --help' describes each command. Section numbers (DESIGN.md §3.7, ...) refer to
 docs/DESIGN.md in the source tree.
@@ -487,11 +488,12 @@ def _add_sweep_parser(subparsers: Any) -> None:
         subparsers, "sweep", "closed-loop runs over K x T_max x seeds, parallel and resumable",
         "Simulate every combination of thresholds K, trigger bounds T_max, controller modes,\n"
         "disturbance models and seeds, in parallel over the cores (a concurrent.futures\n"
-        "executor), appending each finished run to PREFIX.csv / PREFIX.jsonl so that an\n"
-        "interrupted sweep resumes where it stopped. Prints the per-cell summary.",
+        "executor), writing each finished run to an SQLite database (--out) so that an\n"
+        "interrupted sweep resumes where it stopped. Prints the per-cell summary;\n"
+        "stmpc export writes the database as CSV or JSON lines.",
         "examples:\n"
         "  stmpc sweep scenarios/drone.toml --K 0.001,0.05,0.3 --T-max 5,10 --runs 20 "
-        "--out results/sweep\n"
+        "--out results/sweep.sqlite\n"
         "  stmpc sweep scenarios/drone.toml --robust-first-step both --disturbance "
         "uniform,vertex\n"
         "  stmpc sweep scenarios/drone.toml --mode periodic,open_loop --runs 20",
@@ -506,9 +508,39 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     return sweep_main(args=args)
 
 
+# --------------------------------------------------------------------------- export
+def _add_export_parser(subparsers: Any) -> None:
+    parser = _subparser(
+        subparsers, "export", "write the runs of a sweep's results database as CSV or JSON",
+        "Write the runs of a results database (stmpc sweep --out) sorted by key: --csv one\n"
+        "row per run with the columns scenario .. wall_time; --json one JSON line per run\n"
+        "with those columns and \"run\", the run's full record (states, inputs, events, ...).",
+        "examples:\n  stmpc export results/sweep.sqlite --csv results/sweep.csv\n"
+        "  stmpc export results/sweep.sqlite --json results/sweep.jsonl",
+    )
+    parser.add_argument("results", type=Path, metavar="RESULTS.sqlite",
+                        help="results database written by stmpc sweep --out")
+    parser.add_argument("--csv", type=Path, default=None, metavar="FILE", help="CSV to write")
+    parser.add_argument("--json", type=Path, default=None, metavar="FILE",
+                        help="JSON lines to write")
+    parser.set_defaults(handler=_cmd_export)
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    from stmpc.experiments.results_db import export_csv, export_jsonl
+
+    if args.csv is None and args.json is None:
+        raise StmpcError("nothing to write: give --csv FILE and/or --json FILE")
+    for path, export in ((args.csv, export_csv), (args.json, export_jsonl)):
+        if path is not None:
+            print(f"wrote {path} ({export(args.results, path)} runs)")
+    return EXIT_OK
+
+
 # --------------------------------------------------------------------------- registry
 _COMMANDS: tuple[Callable[[Any], None], ...] = (
     _add_check_parser, _add_plan_parser, _add_run_parser, _add_plot_parser, _add_sweep_parser,
+    _add_export_parser,
 )
 
 

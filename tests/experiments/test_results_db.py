@@ -188,3 +188,21 @@ def test_export_of_a_missing_database_is_refused(tmp_path):
     with pytest.raises(StmpcError, match="no results database"):
         export_csv(tmp_path / "none", tmp_path / "out.csv")
     assert not (tmp_path / "out.csv").exists()
+
+
+def test_stmpc_export_writes_both_files_and_refuses_nothing_to_do(tmp_path, capsys):
+    from stmpc.cli import main
+
+    with ResultsStore(tmp_path / "runs") as store:
+        for s in (1, 0):
+            store.append(make_record(s), run_of(s))
+    assert main(["export", str(tmp_path / "runs.sqlite"), "--csv", str(tmp_path / "r.csv"),
+                 "--json", str(tmp_path / "r.jsonl")]) == 0
+    assert capsys.readouterr().out == (f"wrote {tmp_path / 'r.csv'} (2 runs)\n"
+                                       f"wrote {tmp_path / 'r.jsonl'} (2 runs)\n")
+    assert (tmp_path / "r.csv").read_text().count("\n") == 3
+    assert len((tmp_path / "r.jsonl").read_text().splitlines()) == 2
+    assert main(["export", str(tmp_path / "runs.sqlite")]) == 2
+    assert "give --csv FILE and/or --json FILE" in capsys.readouterr().err
+    assert main(["export", str(tmp_path / "none.sqlite"), "--csv", "x.csv"]) == 2
+    assert "no results database" in capsys.readouterr().err
