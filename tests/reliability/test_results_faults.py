@@ -283,3 +283,35 @@ def test_an_interrupted_export_leaves_the_old_file(tmp_path, monkeypatch):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["runs.sqlite", "runs.sqlite.lock",
                                                           "table.csv"]
     assert WRITTEN.keys() <= store.records().keys()
+
+
+class _InterruptedAfter:
+    """A connection that raises KeyboardInterrupt (Ctrl-C) right after running ``statement``."""
+
+    def __init__(self, db: sqlite3.Connection, statement: str):
+        self.db, self.statement = db, statement
+
+    def execute(self, sql: str, *args):
+        cursor = self.db.execute(sql, *args)
+        if sql == self.statement:
+            raise KeyboardInterrupt
+        return cursor
+
+    def __getattr__(self, name: str):
+        return getattr(self.db, name)
+
+
+@pytest.mark.parametrize("statement", ["BEGIN IMMEDIATE", results_db._INSERT])
+def test_ctrl_c_inside_an_append_keeps_nothing_of_the_run_and_the_store_goes_on(tmp_path,
+                                                                               statement):
+    with ResultsStore(tmp_path / "runs") as store:
+        store.append(record(0), run_of(0))
+        db = store._db
+        store._db = _InterruptedAfter(db, statement)
+        with pytest.raises(KeyboardInterrupt):
+            store.append(record(1), run_of(1))
+        store._db = db
+        assert not db.in_transaction
+        store.append(record(2), run_of(2))  # the sweep's grace period still writes
+    assert sorted(k[-1] for k in store.records()) == [0, 2]
+    assert integrity(store.path) == [("ok",)]

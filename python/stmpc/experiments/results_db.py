@@ -451,12 +451,15 @@ class ResultsStore:
                               separators=(",", ":"))
         db = self._db
         try:
-            db.execute("BEGIN IMMEDIATE")
+            if db.in_transaction:  # an earlier append stopped by Ctrl-C between statements
+                db.execute("ROLLBACK")
             try:
+                db.execute("BEGIN IMMEDIATE")
                 db.execute(_INSERT, [*_to_sql(record), document])
                 db.execute("COMMIT")
-            except BaseException:
-                db.execute("ROLLBACK")
+            except BaseException:  # KeyboardInterrupt included: the run is not half kept
+                if db.in_transaction:
+                    db.execute("ROLLBACK")
                 raise
         except sqlite3.IntegrityError:
             raise StmpcError(f"{self.path} already holds the run {record.key}; a finished run "
