@@ -45,8 +45,8 @@ def test_columns_are_the_documented_tidy_schema():
 
 
 def test_table_has_the_columns_the_key_and_the_version(tmp_path):
-    with ResultsStore(tmp_path / "runs"):
-        pass
+    with ResultsStore(tmp_path / "runs") as store:
+        assert store._db.execute("PRAGMA synchronous").fetchone()[0] == 2  # FULL
     db = sqlite3.connect(tmp_path / "runs.sqlite")
     columns = [row[1] for row in db.execute("PRAGMA table_info(runs)")]
     key = [row[1] for row in sorted(db.execute("PRAGMA table_info(runs)"), key=lambda r: r[5])

@@ -21,14 +21,17 @@ absent (SQLite rolls it back) and is run again on resume. Duplicates are refused
 writes a key twice since it holds the writer lock from reading the finished keys to its last
 write.
 
-**Crash safety: WAL with** ``synchronous=NORMAL``. In WAL mode a commit is one append to the
-``-wal`` file; with ``NORMAL`` it is not ``fsync``-ed at every commit (only at checkpoints).
-That is enough for what a resumable sweep needs: a *process* crash (SIGKILL, the OOM killer,
-Ctrl-C) loses no committed run, since the appended frames are in the operating system's
-cache once ``write`` returns; an operating-system crash or power loss may roll back the last
-few commits, never a part of one and never the file's consistency, and those runs are
-simulated again, identically, on resume. ``FULL`` would add one ``fsync`` per run (≈ 2.5 ms
-here) for durability a resumable sweep does not need.
+**Crash safety: WAL with** ``synchronous=FULL`` (:attr:`ResultsStore.synchronous`). In WAL
+mode a commit is one append to the ``-wal`` file; with ``FULL`` it is ``fsync``-ed before
+``COMMIT`` returns, so a run that counts as done stays done whatever happens next: SIGKILL,
+the OOM killer, Ctrl-C, and also an operating-system crash or power loss (the guarantee of the
+fsync-ed lines of earlier versions). ``NORMAL`` would be enough against a dying *process*
+(the appended frames are in the operating system's cache once ``write`` returns) and after a
+power loss would only roll back the last commits, which a resume runs again identically; but
+the ``fsync`` (≈ 2.5 ms on an SSD) is spent in the sweep's parent process while the workers
+compute, so it costs no wall time until a sweep commits more than a few hundred runs a second
+(measured: 200 drone runs on 2 workers take as long as with the earlier store, which did two
+``fsync`` s a run). Set ``ResultsStore.synchronous = "NORMAL"`` for such sweeps.
 
 **One writer.** :meth:`ResultsStore.open` takes an exclusive SQLite lock (``BEGIN EXCLUSIVE``)
 on ``<database>.lock`` and holds it until :meth:`ResultsStore.close`; the operating system
@@ -290,6 +293,8 @@ class ResultsStore:
 
     #: Seconds :meth:`open` waits for another writer's lock before refusing.
     lock_timeout = 5.0
+    #: ``PRAGMA synchronous`` of the writer (module docstring, *Crash safety*).
+    synchronous = "FULL"
 
     def __init__(self, path: str | Path):
         self.path = results_path(path)
@@ -408,7 +413,10 @@ class ResultsStore:
             self._db.execute("PRAGMA journal_mode=WAL")
             if not exists:
                 self._create()
-            self._db.execute("PRAGMA synchronous=NORMAL")
+            if self.synchronous.upper() not in ("FULL", "NORMAL", "EXTRA"):
+                raise StmpcError(f"ResultsStore.synchronous must be FULL, NORMAL or EXTRA, "
+                                 f"got {self.synchronous!r}")
+            self._db.execute(f"PRAGMA synchronous={self.synchronous}")
         except sqlite3.Error as exc:
             self.close()
             raise _error(self.path, exc) from None
