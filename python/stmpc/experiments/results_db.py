@@ -28,10 +28,11 @@ the OOM killer, Ctrl-C, and also an operating-system crash or power loss (the gu
 fsync-ed lines of earlier versions). ``NORMAL`` would be enough against a dying *process*
 (the appended frames are in the operating system's cache once ``write`` returns) and after a
 power loss would only roll back the last commits, which a resume runs again identically; but
-the ``fsync`` (≈ 2.5 ms on an SSD) is spent in the sweep's parent process while the workers
-compute, so it costs no wall time until a sweep commits more than a few hundred runs a second
-(measured: 200 drone runs on 2 workers take as long as with the earlier store, which did two
-``fsync`` s a run). Set ``ResultsStore.synchronous = "NORMAL"`` for such sweeps.
+the ``fsync`` (0.5–2.5 ms on a shared SSD) is spent in the sweep's parent process while the
+workers compute, so it costs no wall time until a sweep commits more than a few hundred runs
+a second (measured: 200 drone runs on 2 workers take as long as with the earlier store, which
+did two ``fsync`` s a run).
+Set ``ResultsStore.synchronous = "NORMAL"`` for such sweeps.
 
 **One writer.** :meth:`ResultsStore.open` takes an exclusive SQLite lock (``BEGIN EXCLUSIVE``)
 on ``<database>.lock`` and holds it until :meth:`ResultsStore.close`; the operating system
