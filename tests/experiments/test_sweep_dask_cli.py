@@ -10,7 +10,7 @@ from stmpc.cli import main
 from stmpc.errors import StmpcError
 from stmpc.experiments import cluster
 from stmpc.io.cache import load_or_compute
-from stmpc.io.results_io import ResultsStore
+from stmpc.io.results_db import ResultsStore
 
 distributed = pytest.importorskip("distributed")
 

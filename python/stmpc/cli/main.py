@@ -20,6 +20,7 @@ from typing import Any
 from stmpc import __version__
 from stmpc.cli.check import _add_check_parser
 from stmpc.cli.common import EXIT_ERROR, EXIT_OK
+from stmpc.cli.export import _add_export_parser
 from stmpc.cli.plan import _add_plan_parser
 from stmpc.cli.plot import _add_plot_parser
 from stmpc.cli.plot_sets import _add_plot_sets_parser
@@ -31,7 +32,7 @@ from stmpc.errors import StmpcError
 #: The sub-commands, each an ``_add_<name>_parser(subparsers)`` registering its handler.
 _COMMANDS: tuple[Callable[[Any], None], ...] = (
     _add_check_parser, _add_plan_parser, _add_run_parser, _add_plot_parser, _add_sweep_parser,
-    _add_plot_sets_parser, _add_scenarios_parser,
+    _add_plot_sets_parser, _add_scenarios_parser, _add_export_parser,
 )
 
 
@@ -49,7 +50,8 @@ examples:
   stmpc plot results/drone.json --out results/drone.png --state z,vz --inputs
   stmpc plot-sets drone --t 3 --run results/drone.json --out results/sets.png
   stmpc scenarios
-  stmpc sweep scenarios/drone.toml --K 0.001,0.05,0.3 --T-max 5,10 --out results/sweep
+  stmpc sweep scenarios/drone.toml --K 0.001,0.05,0.3 --T-max 5,10 --out results/sweep.sqlite
+  stmpc export results/sweep.sqlite --csv results/sweep.csv
 
 'stmpc COMMAND --help' describes each command. Section numbers (DESIGN.md §3.7, ...) refer to
 docs/DESIGN.md in the source tree.

@@ -11,7 +11,6 @@ import json
 import signal
 import sys
 import threading
-import warnings
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
@@ -21,7 +20,7 @@ from stmpc.cli.common import subparser
 from stmpc.errors import StmpcError
 from stmpc.problem.enums import BACKENDS, DISTURBANCE_MODELS, MODES
 
-#: The resume key of a run (see :data:`stmpc.io.results_io.RunKey`).
+#: The resume key of a run (see :data:`stmpc.io.results_db.RunKey`).
 RunKey = tuple
 
 # --------------------------------------------------------------------------- command line
@@ -36,7 +35,7 @@ def sweep_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog="examples:\n"
                "  stmpc sweep scenarios/drone.toml --K 0.001,0.05,0.3 --T-max 5,10 --runs 20 "
-               "--out results/sweep\n"
+               "--out results/sweep.sqlite\n"
                "  stmpc sweep scenarios/drone.toml --mode periodic --robust-first-step off\n"
                "  stmpc sweep drone --K 0.05,0.3 --runs 20 --dask-local 2\n"
                "  stmpc sweep drone --runs 200 --dask-scheduler tcp://scheduler:8786",
@@ -61,8 +60,9 @@ def sweep_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
                              "simulation.disturbance)")
     parser.add_argument("--robust-first-step", choices=("on", "off", "both"), default=None,
                         help="DESIGN.md §3.7 constraint (default: controller setting)")
-    parser.add_argument("--out", type=Path, default=None, metavar="PREFIX",
-                        help="results files PREFIX.csv / PREFIX.jsonl (resumed when present)")
+    parser.add_argument("--out", type=Path, default=None, metavar="RESULTS",
+                        help="results database, e.g. results/sweep.sqlite (.sqlite appended "
+                             "when there is no suffix; resumed when present)")
     parser.add_argument("--backend", choices=BACKENDS, default="python",
                         help="set backend for beliefs and checks (default python)")
     parser.add_argument("--workers", type=int, default=None,
@@ -108,14 +108,12 @@ def _kept_runs(out: Path | None, keys: set[RunKey]) -> int:
     """How many runs of ``keys`` the results files at ``out`` hold (quietly)."""
     if out is None or not keys:
         return 0
-    from stmpc.io.results_io import ResultsStore
+    from stmpc.io.results_db import ResultsStore
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        try:
-            return sum(key in keys for key in ResultsStore(out).records())
-        except (StmpcError, OSError):
-            return 0
+    try:
+        return sum(key in keys for key in ResultsStore(out).records())
+    except (StmpcError, OSError):
+        return 0
 
 
 def sweep_main(argv: Sequence[str] | None = None, *,
@@ -187,9 +185,10 @@ def _add_sweep_parser(subparsers: Any) -> None:
         subparsers, "sweep", "closed-loop runs over K x T_max x seeds, parallel and resumable",
         "Simulate every combination of thresholds K, trigger bounds T_max, controller modes,\n"
         "disturbance models and seeds, in parallel over the cores (a concurrent.futures\n"
-        "executor; or a Dask cluster: --dask-local N, --dask-scheduler ADDRESS), appending\n"
-        "each finished run to PREFIX.csv / PREFIX.jsonl so that an interrupted sweep resumes\n"
-        "where it stopped. Prints the per-cell summary.",
+        "executor; or a Dask cluster: --dask-local N, --dask-scheduler ADDRESS), writing\n"
+        "each finished run to an SQLite database (--out) so that an interrupted sweep\n"
+        "resumes where it stopped. Prints the per-cell summary; stmpc export writes the\n"
+        "database as CSV or JSON lines.",
         "examples:\n"
         "  stmpc sweep scenarios/drone.toml --K 0.001,0.05,0.3 --T-max 5,10 --runs 20 "
         "--out results/sweep\n"

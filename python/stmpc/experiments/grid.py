@@ -14,7 +14,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from stmpc.errors import StmpcError
-from stmpc.io.results_io import (
+from stmpc.io.results_db import (
     RunKey,
 )
 from stmpc.problem.enums import DISTURBANCE_MODELS as DISTURBANCES
@@ -105,7 +105,7 @@ def config_hash(scenario: Scenario) -> str:
 
 
 def run_key(scenario_name: str, chash: str, cell: Cell, seed: int) -> RunKey:
-    """The resume key of one run (in the order of ``results_io.KEY_COLUMNS``)."""
+    """The resume key of one run (in the order of ``results_db.KEY_COLUMNS``)."""
     return (scenario_name, chash, cell.mode, cell.robust_first_step, cell.disturbance, cell.K,
             cell.T_max, int(seed))
 

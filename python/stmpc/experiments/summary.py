@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from stmpc.experiments.grid import MODES
-from stmpc.io.results_io import (
+from stmpc.io.results_db import (
     RunRecord,
     format_events,
     sort_records,

@@ -3,7 +3,7 @@
 A :class:`Sweep` is a list of :class:`Cell` s (one set of controller settings each) and a list of
 seeds; :func:`run_sweep` simulates every ``(cell, seed)`` with
 :class:`~stmpc.control.closed_loop.SelfTriggeredController` and returns one
-:class:`~stmpc.io.results_io.RunRecord` per run, sorted by key.
+:class:`~stmpc.io.results_db.RunRecord` per run, sorted by key.
 
 **Parallelism.** Runs go to a :class:`concurrent.futures.Executor` passed in (default a
 ``ProcessPoolExecutor`` with ``os.cpu_count()`` workers; ``workers=1`` runs in this process).
@@ -15,7 +15,7 @@ objects can be plugged in without code changes, e.g. a Dask cluster::
 
     from dask.distributed import Client
     client = Client("tcp://scheduler:8786")          # or Client(LocalCluster(...))
-    run_sweep(scenario, sweep, results="results/big", executor=client.get_executor())
+    run_sweep(scenario, sweep, results="results/big.sqlite", executor=client.get_executor())
 
 Ray works through a three-line adapter (``ObjectRef.future()`` is a
 ``concurrent.futures.Future``)::
@@ -28,14 +28,16 @@ The workers need ``stmpc`` importable; the executor passed in is not shut down. 
 line, ``stmpc sweep --dask-scheduler ADDRESS`` and ``--dask-local N`` do the same
 (:mod:`stmpc.experiments.cluster`, which also shows the Ray adapter in full).
 
-**Resuming.** With ``results=<prefix>`` every finished run is appended to ``<prefix>.csv`` and
-``<prefix>.jsonl`` (:class:`~stmpc.io.results_io.ResultsStore`: whole lines, fsync-ed,
-checksummed; a half-written trailing line ignored) and a restarted sweep skips every run whose
-key is already there. The key is scenario name, :func:`config_hash`, mode, robust first step,
-disturbance, K, T_max and seed.
+**Resuming.** With ``results=<database>`` (an SQLite file, e.g. ``results/sweep.sqlite``; a
+path without suffix gets ``.sqlite``) every finished run is written to the database in a
+transaction of its own (:class:`~stmpc.io.results_db.ResultsStore`) and a restarted
+sweep skips every run whose key is already there. The key is scenario name,
+:func:`~stmpc.experiments.grid.config_hash`, mode, robust first step, disturbance, K, T_max and
+seed. One sweep writes a database at a time (a second one is refused); ``stmpc export`` writes
+it as CSV or JSON lines.
 
-**Stopping.** A run is kept once both of its lines are written, whatever stops the sweep
-afterwards (SIGKILL included). On Ctrl-C (``KeyboardInterrupt``) the jobs not started are
+**Stopping.** A run is kept once its transaction commits, whatever stops the sweep afterwards
+(SIGKILL included). On Ctrl-C (``KeyboardInterrupt``) the jobs not started are
 cancelled, the ones running get :data:`INTERRUPT_GRACE` seconds to finish and be written, the
 remaining workers are killed, and ``KeyboardInterrupt`` is raised again; ``stmpc sweep`` then
 prints ``interrupted; N runs kept, resume with the same command`` and exits with 130 (143 on
@@ -78,7 +80,7 @@ from pathlib import Path
 from typing import Any
 
 from stmpc.experiments.grid import Cell, Sweep, config_hash, run_key
-from stmpc.io.results_io import (
+from stmpc.io.results_db import (
     ResultsStore,
     RunKey,
     RunRecord,
@@ -349,11 +351,13 @@ def run_sweep(scenario: Scenario, sweep: Sweep, *, results: str | Path | None = 
               chunk_size: int | None = None) -> SweepOutcome:
     """Simulate every run of ``sweep`` on ``scenario`` (module docstring for the details).
 
-    ``results``: prefix of the results files (resumable); ``None`` keeps everything in memory.
+    ``results``: the results database (resumable; a path without suffix gets ``.sqlite``);
+    ``None`` keeps everything in memory.
     ``executor``: where runs go (not shut down here); default a ``ProcessPoolExecutor`` with
     ``workers`` (default ``os.cpu_count()``) processes, or this process when ``workers == 1``.
     ``progress``: a tqdm bar with ETA on stderr (default: only when stderr is a terminal).
-    ``keep_runs``: also return the full run dictionaries (resumed ones read from the JSONL).
+    ``keep_runs``: also return the full run dictionaries (resumed ones read from the
+    database).
     ``chunk_size``: seeds per job (default: about eight jobs per worker, at most
     :data:`MAX_CHUNK`; one when running in this process). Results are written as each job
     completes.
