@@ -65,3 +65,25 @@ def test_every_api_page_names_an_importable_module():
     assert len(modules) >= 15
     for name in modules:
         importlib.import_module(name)
+
+
+def _example(name: str):
+    spec = importlib.util.spec_from_file_location(f"example_{name}",
+                                                  ROOT / "examples" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_stepwise_drone_example_satisfies_the_task(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("STMPC_CACHE_DIR", str(tmp_path / "cache"))
+    assert _example("stepwise_drone").main(["--seed", "3"]) == 0
+    out = capsys.readouterr().out
+    assert "(satisfied)" in out and out.count("measure x") < 20
+
+
+def test_drag_example_reports_the_unmodelled_plant(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("STMPC_CACHE_DIR", str(tmp_path / "cache"))
+    assert _example("drone_with_drag").main(["--runs", "3", "--drag", "0.05"]) == 0
+    out = capsys.readouterr().out
+    assert "3 runs saw a measurement outside the beliefs" in out
