@@ -91,7 +91,7 @@ def test_no_usable_solution_falls_back_and_keeps_going(drone, tmp_path, monkeypa
                                                        kind):
     import stmpc.control.closed_loop as loop
 
-    settings = drone.controller.__class__(K=0.05, T_max=5)
+    settings = drone.controller.__class__(K=0.05, T_max=5, robust_first_step=False)
     controller = SelfTriggeredController(drone, settings, cache_dir=tmp_path)
     monkeypatch.setattr(loop, "plan", _no_solution(status, "injected: SCIP error at node 3"))
     run = controller.run(RunOptions("uniform", 0))
@@ -99,3 +99,20 @@ def test_no_usable_solution_falls_back_and_keeps_going(drone, tmp_path, monkeypa
     events = [e for e in run.events if e.kind == kind]
     assert len(events) == 20 and "SCIP error at node 3" in events[0].detail
     np.testing.assert_allclose(run.inputs, 0.0)  # the centre of U
+
+
+@pytest.mark.parametrize("status", ["no_solution", "error", "infeasible"])
+def test_without_a_solution_the_robust_first_step_is_kept(drone, tmp_path, monkeypatch, status):
+    """DESIGN.md §3.3: no plan at all, yet every applied input is the sets' deepest step, so the
+    task is still satisfied under vertex disturbances."""
+    import stmpc.control.closed_loop as loop
+
+    settings = drone.controller.__class__(K=0.05, T_max=5)
+    controller = SelfTriggeredController(drone, settings, cache_dir=tmp_path)
+    monkeypatch.setattr(loop, "plan", _no_solution(status, "injected failure"))
+    for seed in range(3):
+        run = controller.run(RunOptions("vertex", seed))
+        kinds = {e.kind for e in run.events}
+        assert "deepest_step" in kinds and "robust_step_infeasible" not in kinds
+        assert "unsafe_first_step" not in kinds and "violation" not in kinds
+        assert run.satisfied, (seed, run.robustness, run.events)

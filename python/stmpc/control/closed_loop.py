@@ -27,9 +27,9 @@ import numpy as np
 
 from stmpc.control.plant import sample_disturbances
 from stmpc.control.results import Event, RunResult
+from stmpc.control.robust_step import InwardSets, RobustStep, satisfies
 from stmpc.experiments.scenario import ControllerSettings, Scenario
 from stmpc.geometry import ops
-from stmpc.geometry.polytope import HPolytope
 from stmpc.planning import PlannerSettings, plan
 from stmpc.reach.backends import make_backend
 from stmpc.reach.belief import Belief, Piece, predict, refine
@@ -37,7 +37,8 @@ from stmpc.reach.feasible_sets import FeasibleSets, load_or_compute
 from stmpc.reach.safe_backend import SafeBackend
 from stmpc.reach.task_geometry import TaskGeometry
 from stmpc.semantics.robustness import task_robustness
-from stmpc.trigger.procedure import TriggerContext, trigger_time
+from stmpc.tolerances import GEOMETRY_TOL, TARGET_MARGIN
+from stmpc.trigger.procedure import TriggerContext, is_safe, trigger_time
 
 MODES = ("self_triggered", "periodic", "open_loop")
 
@@ -90,35 +91,30 @@ class SelfTriggeredController:
         system = scenario.system
         self.backend = SafeBackend(make_backend(backend, system.A, system.B, scenario.W),
                                    system.A, system.B, scenario.W)
+        # Safety tests read the sets inward (DESIGN.md §3.9); the robust first step aims
+        # TARGET_MARGIN inside them.
         self.context = (
-            TriggerContext(self.backend, self.geometry, feasible_sets, system.A, system.B,
-                           scenario.W)
+            TriggerContext(self.backend, self.geometry, InwardSets(feasible_sets), system.A,
+                           system.B, scenario.W)
             if feasible_sets is not None else None
         )
+        self.robust = RobustStep(scenario, feasible_sets) if feasible_sets is not None else None
         self.planner_settings = PlannerSettings(
             solver=self.settings.solver, time_limit=self.settings.time_limit,
             gap=self.settings.gap,
         )
         self._trace = _Trace()
-        self._shrunk: dict[tuple[int, frozenset[int]], list[HPolytope]] = {}
 
     # ----------------------------------------------------------------- pieces of a step
     def robust_step_choices(self, t: int, x: np.ndarray, indices: frozenset[int]
                             ) -> list[list[tuple[np.ndarray, np.ndarray]]] | None:
-        """DESIGN.md §3.7: ``∨_j (H_j B u ≤ h_j − h_W(H_j) − H_j A x)`` over the members
-        ``{y : H_j y ≤ h_j}`` of ``𝔛_{t+1}^{I'}``, ``I' = update_t(I, x)``; ``None`` when that
-        set is empty."""
-        nxt = self.form.update(indices, x, t)
-        key = (t + 1, nxt)
-        if key not in self._shrunk:
-            shrunk = [ops.pontryagin_difference(S, self.scenario.W)
-                      for S in self.feasible_sets.get(t + 1, nxt)]
-            self._shrunk[key] = [S for S in shrunk if not ops.is_empty(S)]
-        members = self._shrunk[key]
-        if not members:
+        """DESIGN.md §3.7: ``∨_j (H_j B u ≤ h_j − h_W(H_j) − H_j A x − ε‖H_j‖)`` over the members
+        ``{y : H_j y ≤ h_j}`` of ``𝔛_{t+1}^{I'}``, ``I' = update_t(I, x)``, ``ε = TARGET_MARGIN``
+        (§3.9); ``None`` when that set is empty."""
+        if self.robust is None:
             return None
-        A, B = self.scenario.system.A, self.scenario.system.B
-        return [[(S.A @ B, S.b - S.A @ (A @ x)) for S in members]]
+        rows = self.robust.choices(t, x, self.form.update(indices, x, t))
+        return None if rows is None else [rows]
 
     def lost_subtasks(self, t: int, x: np.ndarray, indices: frozenset[int]) -> list[int]:
         """Sub-tasks of ``I`` that can no longer be met at ``t``: a deadline already passed, a G
@@ -228,30 +224,93 @@ class SelfTriggeredController:
     def _plan(self, t: int, x: np.ndarray, indices: frozenset[int]) -> tuple[np.ndarray, bool]:
         """Alg. 1 line 5: Problem 1 with the robust first step when enabled, and the fallbacks
         of DESIGN.md §3.3; returns the inputs to apply from ``t`` and whether they are a
-        solution of Problem 1."""
+        solution of Problem 1 at ``K``.
+
+        The margin is at least ``TARGET_MARGIN`` so plans land strictly inside (§3.9). With the
+        robust first step, an infeasible Problem 1 is relaxed *keeping* the step
+        (:meth:`_relax`); only when no input keeps every successor inside the next feasible set
+        (the state is outside the sets: an off-model plant) is it planned without the step.
+        """
         settings, trace = self.settings, self._trace
-        choices = ()
-        if settings.robust_first_step and self.feasible_sets is not None:
-            robust = self.robust_step_choices(t, x, indices)
-            if robust is None:
-                trace.event(t, "robust_step_unavailable", "next feasible set is empty")
-            else:
-                choices = robust
-        result = plan(self.scenario, t, x, indices, settings.K, first_input_choices=choices,
+        K = max(settings.K, TARGET_MARGIN)
+        steps = self.form.horizon - t
+        if not settings.robust_first_step or self.robust is None or steps == 0:
+            result = self._record(t, plan(self.scenario, t, x, indices, K,
+                                          settings=self.planner_settings))
+            return self._usable_inputs(result, steps), result.feasible
+        nxt = self.form.update(indices, x, t)
+        choices = self.robust.choices(t, x, nxt)
+        if choices is None:
+            trace.event(t, "robust_step_unavailable",
+                        "the next feasible set is empty: the state is outside the sets; "
+                        "planned without the robust first step")
+            result = self._record(t, plan(self.scenario, t, x, indices, K,
+                                          settings=self.planner_settings))
+            return self._usable_inputs(result, steps), result.feasible
+        result = plan(self.scenario, t, x, indices, K, first_input_choices=[choices],
                       settings=self.planner_settings)
-        if not result.feasible and choices:
+        if result.feasible and satisfies(result.inputs[0], choices):
+            self._record(t, result)
+            return self._usable_inputs(result, steps), True
+        self._record(t, result, solve_time=False)
+        return self._relax(t, x, indices, nxt, choices, result, K), False
+
+    def _relax(self, t: int, x: np.ndarray, indices: frozenset[int], nxt: frozenset[int],
+               choices: list, result, K: float) -> np.ndarray:
+        """DESIGN.md §3.3 with the robust first step kept, in order: Problem 1 at the largest
+        achievable margin ``K' < K`` (when it is positive), the inputs maximising robustness,
+        the sets' deepest step (:meth:`RobustStep.deepest`); and only when even that reaches
+        no member (``x`` outside the sets), Problem 1 without the robust first step."""
+        trace, steps = self._trace, self.form.horizon - t
+        spent = result.solve_time
+        rho = result.max_robustness
+        inputs = None
+        if result.status == "infeasible" and np.all(np.isfinite(result.inputs)) \
+                and satisfies(result.inputs[0], choices):
+            inputs = self._usable_inputs(result, steps)
+            relaxed = min(K, rho) - max(1e-6, 1e-6 * abs(rho)) if np.isfinite(rho) else -1.0
+            if relaxed >= TARGET_MARGIN:
+                again = plan(self.scenario, t, x, indices, relaxed, first_input_choices=[choices],
+                             settings=self.planner_settings)
+                spent += again.solve_time
+                if again.feasible and satisfies(again.inputs[0], choices):
+                    inputs = self._usable_inputs(again, steps)
+                    trace.event(t, "relaxed_margin",
+                                f"Problem 1 solved at K = {relaxed:.6g} < {K:.6g} with the "
+                                "robust first step")
+            else:
+                trace.event(t, "relaxed_margin", "the inputs maximising robustness "
+                            f"(ρ* = {rho:.6g}) with the robust first step")
+        if inputs is None:
+            deepest = self.robust.deepest(t, x, nxt)
+            if deepest.u is not None and deepest.depth >= -GEOMETRY_TOL:
+                inputs = self._usable_inputs(result, steps).copy()
+                inputs[0] = deepest.u
+                trace.event(t, "deepest_step",
+                            "the sets' one-step controller (successors "
+                            f"{deepest.depth:.3g} deep in the next feasible set)")
+        if inputs is None:
             trace.event(t, "robust_step_infeasible",
-                        "Problem 1 with the robust first step: " + result.message)
-            result = plan(self.scenario, t, x, indices, settings.K,
-                          settings=self.planner_settings)
-        trace.plan_times.append(result.solve_time)
+                        "no input keeps every successor inside the next feasible set (the "
+                        "state is outside the sets); planned without the robust first step")
+            again = plan(self.scenario, t, x, indices, K, settings=self.planner_settings)
+            spent += again.solve_time
+            inputs = self._usable_inputs(again, steps)
+        trace.plan_times.append(spent)
+        return inputs
+
+    def _record(self, t: int, result, solve_time: bool = True):
+        """Record the events of one Problem 1 answer (and its solve time)."""
+        trace = self._trace
+        if solve_time:
+            trace.plan_times.append(result.solve_time)
         if result.status == "time_limit":
             trace.event(t, "time_limit", "solver time limit; incumbent used")
         if not result.feasible:
             kind = {"infeasible": "infeasible", "error": "solver_error"}.get(result.status,
                                                                            "no_solution")
             trace.event(t, kind, result.message)
-        return self._usable_inputs(result, self.form.horizon - t), result.feasible
+        return result
 
     def _usable_inputs(self, result, steps: int) -> np.ndarray:
         """The planned inputs, or the centre of ``U`` repeated when the solver gave none."""
@@ -275,6 +334,10 @@ class SelfTriggeredController:
             belief = predict((Piece.observed(x, indices),), t, planned[0], self.backend,
                              self.geometry, self.scenario.W, self.scenario.system.B,
                              self.scenario.system.A)
+            if self.settings.robust_first_step and not is_safe(belief, t + 1, self.context):
+                trace.event(t, "unsafe_first_step",
+                            "the predicted belief at t+1 is not inside the feasible sets; the "
+                            "planned input is applied for one step anyway")
             return 1, belief
         result = trigger_time(t, x, indices, planned, self.context, self.settings.T_max, T)
         trace.trigger_compute.append(result.elapsed)

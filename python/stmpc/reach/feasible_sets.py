@@ -37,6 +37,7 @@ import numpy as np
 from stmpc.geometry import ops
 from stmpc.geometry.polytope import HPolytope
 from stmpc.reach.task_geometry import TaskGeometry
+from stmpc.tolerances import SAFETY_MARGIN, depth
 
 CACHE_FORMAT = 1
 #: Version of :func:`compute_feasible_sets`' output, part of the cache file name: bump it whenever
@@ -63,9 +64,11 @@ class FeasibleSets:
         """Members of ``𝔛_t^I`` (``()`` when empty or ``I`` cannot occur at ``t``)."""
         return self.members.get((t, frozenset(indices)), ())
 
-    def contains(self, t: int, indices: frozenset[int], x: np.ndarray, tol: float = 1e-9) -> bool:
-        """Whether ``x ∈ 𝔛_t^I``."""
-        return any(bool(p.contains(x, tol)) for p in self.get(t, indices))
+    def contains(self, t: int, indices: frozenset[int], x: np.ndarray,
+                 margin: float = SAFETY_MARGIN) -> bool:
+        """Whether ``x`` lies in ``𝔛_t^I`` at least ``margin`` deep in one member (the inward
+        reading of DESIGN.md §3.9; ``margin = 0`` is plain closed membership)."""
+        return any(depth(p.A, p.b, x) >= margin for p in self.get(t, indices))
 
     @property
     def n_polytopes(self) -> int:
