@@ -318,8 +318,11 @@ def _add_run_parser(subparsers: Any) -> None:
                         help="number of runs (default: simulation.runs)")
     parser.add_argument("--seed", type=argtypes.nonnegative_int, default=None, metavar="S",
                         help="seed of the first run; run r uses S + r (default: simulation.seed)")
-    parser.add_argument("--disturbance", choices=("uniform", "vertex", "zero"), default=None,
-                        help="disturbance model (default: simulation.disturbance)")
+    parser.add_argument("--disturbance", choices=("uniform", "vertex", "zero", "adversarial"),
+                        default=None,
+                        help="disturbance model: uniform, vertex, zero or adversarial (the "
+                             "vertex of W least deep in the next feasible set, chosen step by "
+                             "step; default: simulation.disturbance)")
     mode = parser.add_mutually_exclusive_group()
     mode.add_argument("--periodic", action="store_true",
                       help="baseline: observe and re-solve at every instant")

@@ -25,7 +25,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from stmpc.control.plant import sample_disturbances
+from stmpc.control.plant import (
+    adversarial_disturbance,
+    disturbance_vertices,
+    sample_disturbances,
+)
 from stmpc.control.results import Event, RunResult
 from stmpc.control.robust_step import InwardSets, RobustStep, satisfies
 from stmpc.experiments.scenario import ControllerSettings, Scenario
@@ -148,10 +152,19 @@ class SelfTriggeredController:
         scenario, form = self.scenario, self.form
         T, system = form.horizon, scenario.system
         rng = np.random.default_rng(options.seed)
-        disturbances = options.scale * sample_disturbances(scenario.W, options.disturbance, T,
-                                                           rng)
+        adversary = options.disturbance == "adversarial"
+        if adversary:
+            candidates = options.scale * disturbance_vertices(scenario.W)
+            disturbances = np.zeros((T, system.n))
+        else:
+            disturbances = options.scale * sample_disturbances(scenario.W, options.disturbance,
+                                                               T, rng)
         if options.bias:
-            disturbances = disturbances + np.asarray(options.bias, dtype=float)
+            bias = np.asarray(options.bias, dtype=float)
+            disturbances = disturbances + bias
+            if adversary:
+                candidates = candidates + bias
+        true_indices = form.all_indices  # the plant's own remaining set (adversarial only)
         drops = set(options.drop_measurements) - {0}
         x = np.asarray(scenario.x0, dtype=float)
         states, inputs = [x], []
@@ -179,6 +192,11 @@ class SelfTriggeredController:
             for k in range(tau):
                 u = planned[t + k - plan_start]
                 inputs.append(u)
+                if adversary:
+                    disturbances[t + k] = self._adversarial(
+                        t + k, x, u, true_indices, states, planned[t + k - plan_start + 1:],
+                        candidates)
+                    true_indices = form.update(true_indices, x, t + k)
                 x = system.step(x, u, disturbances[t + k])
                 states.append(x)
             for fault in self.backend.drain_faults():
@@ -195,6 +213,31 @@ class SelfTriggeredController:
             trigger_compute=tuple(trace.trigger_compute), stop_reasons=tuple(trace.reasons),
             remaining_sets=tuple(trace.remaining), wall_time=time.perf_counter() - start,
         )
+
+    def _adversarial(self, t: int, x: np.ndarray, u: np.ndarray, indices: frozenset[int],
+                     states: list[np.ndarray], rest: np.ndarray, candidates: np.ndarray
+                     ) -> np.ndarray:
+        """The ``adversarial`` disturbance at ``t`` (:mod:`stmpc.control.plant`): the vertex of
+        ``W`` putting ``x_{t+1}`` least deep in ``𝔛_{t+1}^{I'}`` (``I'`` the plant's own
+        remaining set after ``x_t``), ties by the lowest task robustness of the states so far,
+        ``x_{t+1}`` and the nominal continuation under the planned inputs ``rest``."""
+        system, task = self.scenario.system, self.scenario.task
+        nominal = system.A @ x + system.B @ u
+        nxt = self.form.update(indices, x, t)
+        past = np.array(states)
+
+        def depth_of(w: np.ndarray) -> float:
+            if self.robust is None:
+                return 0.0
+            return self.robust.successor_depth(t + 1, nominal + w, nxt)
+
+        def robustness_of(w: np.ndarray) -> float:
+            path = [nominal + w]
+            for v in rest:
+                path.append(system.step(path[-1], v, np.zeros(system.n)))
+            return float(task_robustness(task, np.vstack([past, np.array(path)])))
+
+        return adversarial_disturbance(candidates, depth_of, robustness_of)
 
     def _observe(self, t: int, x: np.ndarray, indices: frozenset[int], belief: Belief | None,
                  observed: dict[int, np.ndarray], states: list[np.ndarray]

@@ -4,9 +4,19 @@
 bounding box otherwise). ``vertex``: i.i.d. uniform over the vertices of ``W`` (each component
 ``±`` its half-width for a box: the worst case for drift). ``zero``: the centre of ``W``'s
 bounding box (the origin for a symmetric ``W``). Randomness only through the ``Generator``.
+
+``adversarial`` depends on the closed loop, so it is not sampled in advance: at each step the
+plant picks the vertex of ``W`` that puts the next state least deep inside the next feasible
+set (the depth of :func:`stmpc.tolerances.depth`, largest over the set's members), breaking
+ties (depths within ``ADVERSARIAL_TIE``) by the lowest robustness of the task on the states so
+far, that successor and the plan's nominal continuation from it
+(:func:`adversarial_disturbance`; the closed loop supplies both criteria). Deterministic: it
+uses no randomness.
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
 
 import numpy as np
 
@@ -14,7 +24,9 @@ from stmpc.errors import StmpcError
 from stmpc.geometry import ops
 from stmpc.geometry.polytope import HPolytope
 
-DISTURBANCE_MODELS = ("uniform", "vertex", "zero")
+DISTURBANCE_MODELS = ("uniform", "vertex", "zero", "adversarial")
+ADVERSARIAL_TIE = 1e-9
+"""Depths closer than this count as a tie for the adversarial model."""
 
 
 def _as_box(W: HPolytope) -> tuple[np.ndarray, np.ndarray] | None:
@@ -34,6 +46,9 @@ def sample_disturbances(W: HPolytope, model: str, steps: int, rng: np.random.Gen
     if model not in DISTURBANCE_MODELS:
         raise StmpcError(f"unknown disturbance model {model!r}; choose one of "
                          f"{', '.join(DISTURBANCE_MODELS)}")
+    if model == "adversarial":
+        raise StmpcError("adversarial disturbances depend on the closed loop; they are chosen "
+                         "step by step (adversarial_disturbance), not sampled in advance")
     n = W.dim
     box = _as_box(W)
     if model == "zero":
@@ -60,3 +75,31 @@ def sample_disturbances(W: HPolytope, model: str, steps: int, rng: np.random.Gen
         out[filled : filled + take] = good[:take]
         filled += take
     return out
+
+
+def disturbance_vertices(W: HPolytope) -> np.ndarray:
+    """The vertices of ``W``, shape ``(k, n)`` (the corners of a box without a vertex
+    enumeration)."""
+    box = _as_box(W)
+    if box is not None:
+        lower, upper = box
+        n = W.dim
+        picks = (np.arange(1 << n)[:, None] >> np.arange(n)) & 1
+        return np.where(picks.astype(bool), upper, lower)
+    return ops.vertices(W)
+
+
+def adversarial_disturbance(candidates: np.ndarray, depth_of: Callable[[np.ndarray], float],
+                            robustness_of: Callable[[np.ndarray], float]) -> np.ndarray:
+    """The candidate ``w`` (rows of ``candidates``) minimising ``depth_of(w)``; of those within
+    ``ADVERSARIAL_TIE`` of the minimum, the one minimising ``robustness_of(w)`` (then the first).
+    """
+    depths = np.array([depth_of(w) for w in candidates], dtype=float)
+    finite = np.where(np.isnan(depths), -np.inf, depths)
+    low = float(np.min(finite))
+    tied = [k for k, d in enumerate(finite)
+            if d == low or (np.isfinite(low) and d <= low + ADVERSARIAL_TIE)]
+    if len(tied) == 1:
+        return np.array(candidates[tied[0]], dtype=float)
+    scores = [robustness_of(candidates[k]) for k in tied]
+    return np.array(candidates[tied[int(np.argmin(scores))]], dtype=float)

@@ -20,7 +20,7 @@ from stmpc.spec.ast import Task
 from stmpc.spec.normal_form import NormalForm, normalize
 from stmpc.systems.linear import LinearSystem
 
-DisturbanceModel = Literal["uniform", "vertex", "zero"]
+DisturbanceModel = Literal["uniform", "vertex", "zero", "adversarial"]
 
 
 @dataclass(frozen=True)

@@ -35,7 +35,7 @@ The format (every table and key below; ``#`` marks optional entries)::
     time_limit = 60.0                    # seconds, > 0
     gap = 1e-9                           # relative, >= 0
     [simulation]                         # optional, defaults of SimulationSettings
-    disturbance = "uniform"              # uniform | vertex | zero (DESIGN.md §4)
+    disturbance = "uniform"              # uniform | vertex | zero | adversarial (DESIGN.md §4)
     runs = 20                            # >= 1
     seed = 0                             # >= 0
 
@@ -87,7 +87,7 @@ from stmpc.systems.linear import LinearSystem
 #: Words of the task language that cannot name a state (or an input).
 TASK_KEYWORDS = RESERVED_WORDS | NON_FINITE_WORDS
 
-DISTURBANCE_MODELS = ("uniform", "vertex", "zero")
+DISTURBANCE_MODELS = ("uniform", "vertex", "zero", "adversarial")  # = control.plant's
 SOLVERS = ("auto", "bnb", "scip")
 COST_TYPES = ("quadratic", "l1")
 #: Largest ``simulation.runs`` and ``simulation.seed`` (a signed 64-bit integer).

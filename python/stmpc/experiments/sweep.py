@@ -81,6 +81,7 @@ from typing import Any
 import numpy as np
 
 from stmpc import argtypes
+from stmpc.control.plant import DISTURBANCE_MODELS
 from stmpc.errors import StmpcError
 from stmpc.experiments.results_io import (
     ResultsStore,
@@ -92,7 +93,7 @@ from stmpc.experiments.results_io import (
 from stmpc.experiments.scenario import ControllerSettings, Scenario
 
 MODES = ("self_triggered", "periodic", "open_loop")
-DISTURBANCES = ("uniform", "vertex", "zero")
+DISTURBANCES = DISTURBANCE_MODELS
 
 
 # --------------------------------------------------------------------------- what to run
@@ -635,7 +636,7 @@ def sweep_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
                         help="self_triggered, periodic, open_loop (comma separated; T_max "
                              "does not change periodic and open-loop runs)")
     parser.add_argument("--disturbance", type=argtypes.choice_list(DISTURBANCES), default=None,
-                        help="uniform, vertex, zero (comma separated; default: "
+                        help="uniform, vertex, zero, adversarial (comma separated; default: "
                              "simulation.disturbance)")
     parser.add_argument("--robust-first-step", choices=("on", "off", "both"), default=None,
                         help="DESIGN.md §3.7 constraint (default: controller setting)")
