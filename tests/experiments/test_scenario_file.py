@@ -393,7 +393,7 @@ def test_set_errors(changes, key, message):
         ({"simulation.disturbance": "vertx"}, "simulation.disturbance",
          "unknown disturbance model 'vertx'; did you mean 'vertex'?"),
         ({"simulation.disturbance": "gaussian"}, "simulation.disturbance",
-         "(expected one of uniform, vertex, zero)"),
+         "(expected one of uniform, vertex, zero, adversarial)"),
         ({"simulation.runs": 0}, "simulation.runs", "must be >= 1, got 0"),
         ({"simulation.seed": -1}, "simulation.seed", "must be >= 0, got -1"),
         ({"simulation.seed": 1.0}, "simulation.seed", "expected an integer"),
