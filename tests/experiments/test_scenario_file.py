@@ -130,10 +130,21 @@ def test_bounded_non_box_polytope_is_accepted():
     assert scenario.X.n_constraints == 4
 
 
-def test_degenerate_disturbance_set_and_integer_entries_are_accepted():
-    scenario = scenario_from_dict(edited({"sets.W": {"lower": [0, 0], "upper": [0, 0]},
+def test_integer_entries_are_accepted():
+    scenario = scenario_from_dict(edited({"sets.W": {"lower": [-1, -1], "upper": [1, 1]},
                                           "system.x0": [6, 0]}))
     assert scenario.W.contains(np.zeros(2)) and scenario.x0.dtype == float
+
+
+@pytest.mark.parametrize("W", [{"lower": [0, 0], "upper": [0, 0]},
+                               {"lower": [-0.05, 0], "upper": [0.05, 0]},
+                               {"A": [[1, 1], [-1, -1], [1, 0], [-1, 0]],
+                                "b": [0, 0, 0.1, 0.1]}])
+def test_zero_width_disturbance_set_is_rejected(W):
+    """DESIGN.md §3.9: a lower-dimensional W is rejected with a clear message."""
+    with pytest.raises(ScenarioError) as info:
+        scenario_from_dict(edited({"sets.W": W}))
+    assert info.value.key == "sets.W" and "has no interior" in str(info.value)
 
 
 @pytest.mark.parametrize(

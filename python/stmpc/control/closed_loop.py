@@ -128,7 +128,7 @@ class SelfTriggeredController:
             sub = self.form.subtasks[i]
             if sub.b < t:
                 lost.append(i)
-            elif sub.a <= t and not bool(self.form.keep_region(i).holds(x, tol=1e-9)):
+            elif sub.a <= t and not bool(self.form.keep_region(i).holds(x, tol=GEOMETRY_TOL)):
                 lost.append(i)
         return lost
 

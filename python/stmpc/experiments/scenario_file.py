@@ -46,7 +46,12 @@ scaled to unit norm). Every region the task needs must have a point in ``X``: th
 together (at the witness instant both hold, DESIGN.md §1); otherwise the task can never be
 satisfied and the scenario is rejected on ``task.spec``, naming the region (one LP per
 polyhedron of the region's DNF, :func:`stmpc.geometry.ops.is_empty`). Regions that are each
-nonempty but exclude one another over a shared window are not detected.
+nonempty but exclude one another over a shared window are not detected. A degenerate ``W`` is
+rejected (DESIGN.md §3.9): it must contain a ball of diameter
+:data:`~stmpc.tolerances.MIN_WIDTH` (a zero-width ``W`` makes every belief piece flat). Flat
+regions (``z in [3,3]``, or a region touching ``X`` only on a face) are accepted and handled
+soundly: the feasible sets drop members without interior, so no state is ever called safe
+inside such a region (the controller then reports ``robust_step_unavailable``).
 
 Numbers are finite everywhere (NaN and ±inf are rejected, as are integers too large for a
 float); ``task.horizon`` and ``controller.T_max`` are at most
@@ -83,6 +88,7 @@ from stmpc.spec.parser import MAX_TIME
 from stmpc.spec.printing import format_state_formula, format_temporal
 from stmpc.spec.regions import region_of
 from stmpc.systems.linear import LinearSystem
+from stmpc.tolerances import MIN_WIDTH
 
 #: Words of the task language that cannot name a state (or an input).
 TASK_KEYWORDS = RESERVED_WORDS | NON_FINITE_WORDS
@@ -169,6 +175,7 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
     X = _polytope(sets_data["X"], "sets.X", states, "state")
     U = _polytope(sets_data["U"], "sets.U", inputs, "input")
     W = _polytope(sets_data["W"], "sets.W", states, "state")
+    _check_full_dimensional(W, "sets.W", states)
     if not X.contains(x0, tol=1e-9):
         worst = int(np.argmax(X.A @ x0 - X.b))
         raise ScenarioError(
@@ -241,6 +248,37 @@ def _check_regions_meet(scenario: Scenario, key: str) -> None:
                 key, f"in {part}: the regions {_region_text(sub.keep, names)} and "
                 f"{_region_text(sub.reach, names)} have no common point in sets.X (both must hold "
                 "at the instant the second is reached), so the task can never be satisfied")
+
+
+def _check_full_dimensional(poly: HPolytope, key: str, names: Sequence[str]) -> None:
+    """Raise unless ``poly`` (nonempty, bounded) contains a ball of diameter ``MIN_WIDTH``.
+
+    A lower-dimensional ``W`` (zero width along some direction) makes every belief piece flat;
+    the inward tolerances of DESIGN.md §3.9 assume full-dimensional sets, so it is rejected.
+    """
+    from scipy.optimize import linprog
+
+    A, b = _unit_rows(poly.A, poly.b)
+    if A is None or A.shape[0] == 0:
+        return  # reported by _check_compact / the box checks
+    dim = poly.dim
+    c = np.zeros(dim + 1)
+    c[-1] = -1.0
+    res = linprog(c, A_ub=np.hstack([A, np.ones((A.shape[0], 1))]), b_ub=b,
+                  bounds=[(None, None)] * dim + [(None, 1.0)], method="highs")
+    if res.status != 0 or -res.fun >= MIN_WIDTH / 2:
+        return
+    width = max(2 * -res.fun, 0.0)
+    thin = ""
+    if poly.n_constraints == 2 * dim and np.allclose(np.abs(poly.A), np.vstack([np.eye(dim)] * 2)):
+        widths = poly.b[:dim] + poly.b[dim:]
+        i = int(np.argmin(widths))
+        thin = f" (state {names[i]!r} has width {widths[i]:g})"
+    raise ScenarioError(
+        key, f"has no interior: its widest ball has diameter {width:g} < {MIN_WIDTH:g}{thin}. "
+        "A lower-dimensional disturbance set is not supported (every belief piece would be flat "
+        f"and the tolerances of DESIGN.md §3.9 fail); give every direction a width of at least "
+        f"{MIN_WIDTH:g}, e.g. [-1e-6, 1e-6] instead of [0, 0]")
 
 
 def _misses(formula: StateFormula, scenario: Scenario) -> bool:

@@ -11,6 +11,7 @@ import numpy as np
 
 from stmpc.geometry import cover, ops
 from stmpc.geometry.polytope import HPolytope
+from stmpc.tolerances import OBSERVATION_TOL
 
 
 class PythonBackend:
@@ -74,5 +75,6 @@ class PythonBackend:
         return ops.intersection(first, second)
 
     def contains(self, piece: HPolytope, x: np.ndarray) -> bool:
-        """``A x ≤ b + 1e-7`` (observations carry floating-point error)."""
-        return bool(piece.contains(x, tol=1e-7))
+        """``A x ≤ b + OBSERVATION_TOL`` (observations carry floating-point error; the belief
+        is an outer approximation, so the outward slack is the safe reading, DESIGN.md §3.9)."""
+        return bool(piece.contains(x, tol=OBSERVATION_TOL))

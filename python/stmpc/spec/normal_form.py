@@ -32,6 +32,7 @@ from stmpc.spec.ast import (
     UntilPrime,
 )
 from stmpc.spec.regions import Region, region_of
+from stmpc.tolerances import CREDIT_TOL
 
 RemainingSet = frozenset  # a frozenset[int] of sub-task indices not yet satisfied (Def. 1)
 
@@ -172,15 +173,16 @@ class NormalForm:
         return outcomes
 
     def update(self, indices: frozenset[int], x: np.ndarray, t: int) -> frozenset[int]:
-        """``update_t(I, x)`` (DESIGN.md §1): drop an effective U' when ``x ∈ H¹ ∩ H²`` (closed),
-        drop a G at ``t = b_i``, keep everything else."""
+        """``update_t(I, x)`` (DESIGN.md §1): drop an effective U' when ``x ∈ H¹ ∩ H²`` (closed:
+        witness robustness ``≥ −CREDIT_TOL = 0``, the reading of the task's robustness, DESIGN.md
+        §3.9), drop a G at ``t = b_i``, keep everything else."""
         out = set(indices)
         for i in indices & self.effective(t):
             sub = self.subtasks[i]
             if sub.kind == "G":
                 if t == sub.b:
                     out.discard(i)
-            elif bool(self.witness_region(i).holds(x)):
+            elif bool(self.witness_region(i).holds(x, tol=CREDIT_TOL)):
                 out.discard(i)
         return frozenset(out)
 
