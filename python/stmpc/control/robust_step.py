@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from stmpc.errors import SolverError
 from stmpc.geometry import ops
 from stmpc.geometry.lp import solve_lp
 from stmpc.geometry.polytope import HPolytope
@@ -124,8 +125,14 @@ class InwardSets:
             out = []
             for S in self.sets.get(*key):
                 inner = HPolytope(S.A, shrink_rows(S.A, S.b, self.margin))
-                if ops.has_interior(inner):
-                    out.append(inner)
+                if not ops.has_interior(inner):
+                    continue
+                if inner.dim <= ops.VERTEX_DIM:  # computed once here, not at every cover test
+                    try:
+                        inner = ops.with_vertices(inner)
+                    except (ValueError, SolverError):
+                        pass
+                out.append(inner)
             self._cache[key] = tuple(out)
         return self._cache[key]
 
