@@ -10,8 +10,8 @@ constant each (all are *distances* in state space: a row ``a·x ≤ b`` is read 
   (:data:`stmpc.geometry.ops.TOL`), which is ``SAFETY_MARGIN / 100``, so a piece called safe
   lies inside the true set with room to spare.
 * **Targets are tightened.** The robust first step asks for ``A x + B u ⊕ W`` inside a member
-  shrunk by ``TARGET_MARGIN`` (> ``SAFETY_MARGIN``), and Problem 1 is solved with a margin of
-  at least ``TARGET_MARGIN`` from ``t + 1`` on, so plans land strictly inside: the successor
+  shrunk by ``TARGET_MARGIN`` (> ``SAFETY_MARGIN``), and Problem 1 is solved with the margin
+  ``K + TARGET_MARGIN`` from ``t + 1`` on, so plans land strictly inside: the successor
   passes the inward safety test, satisfies its predicates with a positive value, and the
   sub-tasks the sets count as visited are credited by ``update``.
 * **Crediting is exact.** ``update`` drops a sub-task when its witness formula has robustness

@@ -57,6 +57,8 @@ class RunOptions:
     DESIGN.md §3.4). ``drop_measurements``: instants at which a trigger's measurement is lost;
     the controller then keeps applying its last plan for one more step, predicts its belief
     through that step, and measures at the next instant (event ``measurement_dropped``).
+    ``disturbance``: ``uniform``, ``vertex``, ``zero`` or ``adversarial``
+    (:mod:`stmpc.control.plant`). ``x0``: the run's initial state (default: the scenario's).
     """
 
     disturbance: str = "uniform"
@@ -64,6 +66,7 @@ class RunOptions:
     scale: float = 1.0
     bias: tuple[float, ...] | None = None
     drop_measurements: tuple[int, ...] = ()
+    x0: tuple[float, ...] | None = None
 
     @property
     def on_model(self) -> bool:
@@ -166,7 +169,9 @@ class SelfTriggeredController:
                 candidates = candidates + bias
         true_indices = form.all_indices  # the plant's own remaining set (adversarial only)
         drops = set(options.drop_measurements) - {0}
-        x = np.asarray(scenario.x0, dtype=float)
+        x = np.asarray(scenario.x0 if options.x0 is None else options.x0, dtype=float)
+        if x.shape != (system.n,):
+            raise ValueError(f"x0 must have {system.n} entries, got {x.shape}")
         states, inputs = [x], []
         self._trace = _Trace()
         trace = self._trace
@@ -269,13 +274,15 @@ class SelfTriggeredController:
         of DESIGN.md §3.3; returns the inputs to apply from ``t`` and whether they are a
         solution of Problem 1 at ``K``.
 
-        The margin is at least ``TARGET_MARGIN`` so plans land strictly inside (§3.9). With the
+        The margin is ``K + TARGET_MARGIN`` so plans land strictly inside (§3.9): a nominal
+        plan at margin ``K`` whose belief just touches a set's boundary (``K`` equal to the
+        half-width of ``W``) passes the inward safety test. With the
         robust first step, an infeasible Problem 1 is relaxed *keeping* the step
         (:meth:`_relax`); only when no input keeps every successor inside the next feasible set
         (the state is outside the sets: an off-model plant) is it planned without the step.
         """
         settings, trace = self.settings, self._trace
-        K = max(settings.K, TARGET_MARGIN)
+        K = settings.K + TARGET_MARGIN
         steps = self.form.horizon - t
         if not settings.robust_first_step or self.robust is None or steps == 0:
             result = self._record(t, plan(self.scenario, t, x, indices, K,
