@@ -4,8 +4,10 @@ At a trigger instant ``t_s`` the controller observes ``x``, refines its belief, 
 Problem 1 for the remaining set, runs the trigger-time procedure and applies
 ``u*_{t_s : t_s+τ−1}`` open loop until ``t_s + τ`` (paper Alg. 1). Settled here (DESIGN.md §3):
 
-* §3.3 — Problem 1 infeasible: the event is recorded, the inputs maximising robustness are
-  applied for one step and the next instant is observed.
+* §3.3 — Problem 1 infeasible: the event is recorded, the first input is applied and the next
+  instant is observed. With the robust first step the fallback keeps it (:meth:`_relax`:
+  Problem 1 at the largest achievable margin, the max-robustness inputs, the sets' deepest
+  step); only a state outside the sets is planned without it.
 * §3.4 — an observation in no predicted piece: recorded; the remaining set is recomputed from
   the observed history (updates credited only at observed instants, which never declares a
   sub-task done that may not be).
@@ -13,9 +15,13 @@ Problem 1 for the remaining set, runs the trigger-time procedure and applies
 * §3.7 — the robust first step (``ControllerSettings.robust_first_step``, on by default): the
   first input must keep every successor inside one member of ``𝔛_{t_s+1}^{I'}``.
 * §3.8 — a sub-task that can no longer be met is recorded as a violation and dropped.
+* §3.9 — tolerances (:mod:`stmpc.tolerances`): the trigger procedure reads the sets inward
+  (:class:`~stmpc.control.robust_step.InwardSets`), the robust first step and Problem 1 aim
+  ``TARGET_MARGIN`` inside.
 
 ``mode``: ``"self_triggered"`` (Algorithm 1), ``"periodic"`` (observe and re-solve at every
-instant) or ``"open_loop"`` (solve once at 0, never observe again).
+instant) or ``"open_loop"`` (solve once at 0, never observe again). The ``adversarial``
+disturbance is chosen step by step from the plant's own remaining set (:meth:`_adversarial`).
 """
 
 from __future__ import annotations
@@ -384,7 +390,8 @@ class SelfTriggeredController:
             belief = predict((Piece.observed(x, indices),), t, planned[0], self.backend,
                              self.geometry, self.scenario.W, self.scenario.system.B,
                              self.scenario.system.A)
-            if self.settings.robust_first_step and not is_safe(belief, t + 1, self.context):
+            if not feasible and self.settings.robust_first_step \
+                    and not is_safe(belief, t + 1, self.context):
                 trace.event(t, "unsafe_first_step",
                             "the predicted belief at t+1 is not inside the feasible sets; the "
                             "planned input is applied for one step anyway")

@@ -13,15 +13,20 @@ import numpy as np
 class Event:
     """Something the controller had to handle: ``kind`` at instant ``t``, with details.
 
-    Kinds: ``infeasible`` (Problem 1 had no solution at the threshold, DESIGN.md §3.3),
-    ``robust_step_infeasible`` (not even with the robust first step; retried without it),
-    ``no_solution`` / ``solver_error`` (no usable solution at all), ``time_limit`` (incumbent
-    used), ``unsafe_first_step`` (the belief one step ahead is outside the feasible sets, so
-    the input applied for that step may lose the task — only without the robust first step),
-    ``outside_belief`` (observation in no predicted piece, §3.4), ``violation`` (a sub-task can
-    no longer be met and is dropped, §3.8), ``robust_step_unavailable`` (no next feasible set
-    to impose the robust first step on), ``measurement_dropped`` (a trigger's measurement was
-    lost), ``numerical_fallback`` (a set operation failed and its safe reading was taken).
+    Kinds: ``infeasible`` (Problem 1 had no solution at the threshold, DESIGN.md §3.3), then
+    ``relaxed_margin`` (solved at the largest achievable margin, or the max-robustness inputs,
+    keeping the robust first step) or ``deepest_step`` (the sets' one-step controller);
+    ``robust_step_infeasible`` (no input keeps every successor in the next feasible set: the
+    state is outside the sets; planned without the step), ``no_solution`` / ``solver_error``
+    (no usable solution at all), ``time_limit`` (incumbent used), ``unsafe_first_step`` (the
+    belief one step ahead is outside the feasible sets, so the input applied for that step may
+    lose the task — only without the robust first step or off the model), ``outside_belief``
+    (observation in no predicted piece, §3.4), ``violation`` (a sub-task can no longer be met
+    and is dropped, §3.8), ``robust_step_unavailable`` (no next feasible set to impose the
+    robust first step on), ``measurement_dropped`` (a trigger's measurement was lost),
+    ``numerical_fallback`` (a set operation failed and its safe reading was taken). With the
+    robust first step, on the model and from ``x0`` in the sets, only the first group, the
+    solver outcomes and ``numerical_fallback`` occur.
     """
 
     t: int
