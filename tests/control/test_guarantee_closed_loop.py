@@ -15,10 +15,10 @@ disjunctive target touching another region; complex eigenvalues with a random-zo
 ``T = 30`` and two targets touching at a face; an unstable complex pair in 3-D with a random
 zonotope ``W``, a negation and a disjunctive ``G``.
 
-The default suite runs ``DEFAULT_RUNS`` runs per scenario and model on the shipped scenarios
-(100 on the drone; 25 on the planar scenario, ~0.1 s a run) and ``STRESS_RUNS`` on each stress
-scenario (~0.2 s a run, plus 5–8 s for its feasible sets), to stay near a minute; the
-``slow`` suite runs ``SLOW_RUNS`` of each.
+The default suite runs ``DEFAULT_RUNS`` (100) runs per scenario and model on the shipped
+scenarios and ``STRESS_RUNS`` (15) on each stress scenario (~0.1–0.2 s a run, plus 5–8 s of
+feasible sets each), to stay within tens of seconds of CPU; the ``slow`` suite runs
+``SLOW_RUNS`` (1,000; ``STMPC_SLOW_RUNS`` overrides) of each.
 """
 
 from __future__ import annotations
@@ -33,9 +33,9 @@ from stmpc.control.closed_loop import RunOptions, SelfTriggeredController
 from stmpc.experiments.scenario_file import load_scenario
 from stmpc.reach.feasible_sets import load_or_compute
 
-DEFAULT_RUNS = {"drone": 100, "planar": 25}
-STRESS_RUNS = 6
-SLOW_RUNS = 1000
+DEFAULT_RUNS = {"drone": 100, "planar": 100}
+STRESS_RUNS = 15
+SLOW_RUNS = int(os.environ.get("STMPC_SLOW_RUNS", "1000"))
 MODELS = ("uniform", "vertex", "adversarial")
 STRESS = ("chain_octahedron", "unstable_hexagon", "rotation_zonotope", "spiral_zonotope3")
 
