@@ -90,9 +90,9 @@ def test_box_vertices_and_adversarial_choice():
     V = disturbance_vertices(W)
     assert V.shape == (4, 2) and {tuple(v) for v in V} == {(-1, -2), (1, -2), (-1, 2), (1, 2)}
     # the smallest depth wins; robustness only breaks ties
-    pick = adversarial_disturbance(V, lambda w: -w[0], lambda w: w[1])
+    pick = adversarial_disturbance(V, lambda w: -w[:, 0], lambda w: w[:, 1])
     assert pick[0] == 1 and pick[1] == -2
-    pick = adversarial_disturbance(V, lambda w: 0.0, lambda w: -w[0] - w[1])
+    pick = adversarial_disturbance(V, lambda w: np.zeros(len(w)), lambda w: -w[:, 0] - w[:, 1])
     np.testing.assert_array_equal(pick, [1, 2])
     with pytest.raises(StmpcError, match="step by step"):
         sample_disturbances(W, "adversarial", 3, np.random.default_rng(0))

@@ -46,7 +46,7 @@ from stmpc.reach.belief import Belief, Piece, predict, refine
 from stmpc.reach.feasible_sets import FeasibleSets, load_or_compute
 from stmpc.reach.safe_backend import SafeBackend
 from stmpc.reach.task_geometry import TaskGeometry
-from stmpc.semantics.robustness import task_robustness
+from stmpc.semantics.robustness import task_robustness, task_robustness_batch
 from stmpc.tolerances import GEOMETRY_TOL, TARGET_MARGIN
 from stmpc.trigger.procedure import TriggerContext, is_safe, trigger_time
 
@@ -237,16 +237,19 @@ class SelfTriggeredController:
         nxt = self.form.update(indices, x, t)
         past = np.array(states)
 
-        def depth_of(w: np.ndarray) -> float:
+        def depth_of(ws: np.ndarray) -> np.ndarray:
             if self.robust is None:
-                return 0.0
-            return self.robust.successor_depth(t + 1, nominal + w, nxt)
+                return np.zeros(len(ws))
+            return self.robust.depths(t + 1, nominal + ws, nxt)
 
-        def robustness_of(w: np.ndarray) -> float:
-            path = [nominal + w]
+        def robustness_of(ws: np.ndarray) -> np.ndarray:
+            paths = [nominal + ws]  # (j, n) per instant, w = 0 after this step
             for v in rest:
-                path.append(system.step(path[-1], v, np.zeros(system.n)))
-            return float(task_robustness(task, np.vstack([past, np.array(path)])))
+                paths.append(paths[-1] @ system.A.T + system.B @ v)
+            future = np.stack(paths, axis=1)
+            whole = np.concatenate([np.broadcast_to(past, (len(ws),) + past.shape), future],
+                                   axis=1)
+            return task_robustness_batch(task, whole)
 
         return adversarial_disturbance(candidates, depth_of, robustness_of)
 

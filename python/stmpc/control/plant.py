@@ -89,17 +89,20 @@ def disturbance_vertices(W: HPolytope) -> np.ndarray:
     return ops.vertices(W)
 
 
-def adversarial_disturbance(candidates: np.ndarray, depth_of: Callable[[np.ndarray], float],
-                            robustness_of: Callable[[np.ndarray], float]) -> np.ndarray:
-    """The candidate ``w`` (rows of ``candidates``) minimising ``depth_of(w)``; of those within
-    ``ADVERSARIAL_TIE`` of the minimum, the one minimising ``robustness_of(w)`` (then the first).
+def adversarial_disturbance(candidates: np.ndarray,
+                            depth_of: Callable[[np.ndarray], np.ndarray],
+                            robustness_of: Callable[[np.ndarray], np.ndarray]) -> np.ndarray:
+    """The candidate ``w`` (rows of ``candidates``, ``(k, n)``) of smallest depth; of those
+    within ``ADVERSARIAL_TIE`` of the minimum, the one of smallest robustness (then the first).
+
+    ``depth_of`` and ``robustness_of`` take a ``(j, n)`` array of candidates and return ``(j,)``.
     """
-    depths = np.array([depth_of(w) for w in candidates], dtype=float)
+    candidates = np.asarray(candidates, dtype=float)
+    depths = np.asarray(depth_of(candidates), dtype=float).reshape(-1)
     finite = np.where(np.isnan(depths), -np.inf, depths)
     low = float(np.min(finite))
-    tied = [k for k, d in enumerate(finite)
-            if d == low or (np.isfinite(low) and d <= low + ADVERSARIAL_TIE)]
+    tied = np.flatnonzero((finite == low) | (np.isfinite(low) & (finite <= low + ADVERSARIAL_TIE)))
     if len(tied) == 1:
-        return np.array(candidates[tied[0]], dtype=float)
-    scores = [robustness_of(candidates[k]) for k in tied]
-    return np.array(candidates[tied[int(np.argmin(scores))]], dtype=float)
+        return candidates[tied[0]].copy()
+    scores = np.asarray(robustness_of(candidates[tied]), dtype=float).reshape(-1)
+    return candidates[tied[int(np.argmin(scores))]].copy()

@@ -96,8 +96,20 @@ class RobustStep:
     def successor_depth(self, t: int, x_next: np.ndarray, indices: frozenset[int]) -> float:
         """Depth of ``x_next`` inside ``𝔛_t^I`` (the largest over its members; ``-inf`` when
         the set is empty)."""
-        values = [depth(S.A, S.b, x_next) for S in self.sets.get(t, indices)]
-        return max(values, default=-np.inf)
+        return float(self.depths(t, np.atleast_2d(x_next), indices)[0])
+
+    def depths(self, t: int, points: np.ndarray, indices: frozenset[int]) -> np.ndarray:
+        """:meth:`successor_depth` of every row of ``points`` ``(k, n)``, shape ``(k,)``."""
+        points = np.atleast_2d(np.asarray(points, dtype=float))
+        best = np.full(points.shape[0], -np.inf)
+        for S in self.sets.get(t, indices):
+            if S.n_constraints == 0:
+                return np.full(points.shape[0], np.inf)
+            norms = np.linalg.norm(S.A, axis=1)
+            norms = np.where(norms > 0, norms, 1.0)
+            value = np.min((S.b[None, :] - points @ S.A.T) / norms, axis=1)
+            best = np.maximum(best, value)
+        return best
 
 
 def satisfies(u: np.ndarray, choices: FirstInputRows, tol: float = 1e-9) -> bool:
