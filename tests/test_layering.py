@@ -10,7 +10,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "python" / "stmpc"
 
 #: Bottom to top; a package may import only packages of a lower layer, or its own.
 LAYERS = [
-    {"errors"},
+    {"errors", "tolerances"},
     {"scenarios"},
     {"spec", "geometry"},
     {"semantics"},

@@ -28,7 +28,6 @@ def _add_run_parser(subparsers: Any) -> None:
         "feasible sets are cached ($STMPC_CACHE_DIR, default ~/.cache/stmpc).",
         "examples:\n"
         "  stmpc run scenarios/drone.toml --K 0.05 --T-max 10 --runs 200 --disturbance vertex\n"
-        "  stmpc run scenarios/drone.toml --paper --out results/drone_paper.json\n"
         "  stmpc run scenarios/drone.toml --mode periodic --json\n"
         "exit codes: 0 every run satisfied the task, 1 some run did not, 2 usage error",
     )
@@ -43,7 +42,8 @@ def _add_run_parser(subparsers: Any) -> None:
     parser.add_argument("--seed", type=argtypes.nonnegative_int, default=None, metavar="S",
                         help="seed of the first run; run r uses S + r (default: simulation.seed)")
     parser.add_argument("--disturbance", choices=DISTURBANCE_MODELS, default=None,
-                        help="disturbance model (default: simulation.disturbance)")
+                        help="disturbance model (adversarial: the worst vertex of W at each "
+                             "step)")
     parser.add_argument("--mode", choices=MODES, default="self_triggered",
                         help="self_triggered (default), or a baseline: periodic (observe and "
                              "re-solve every instant), open_loop (solve once at t = 0)")

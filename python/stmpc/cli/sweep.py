@@ -56,7 +56,7 @@ def sweep_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
                              "does not change periodic and open-loop runs)")
     parser.add_argument("--disturbance", type=argtypes.choice_list(DISTURBANCE_MODELS),
                         default=None,
-                        help="uniform, vertex, zero (comma separated; default: "
+                        help="uniform, vertex, zero, adversarial (comma separated; default: "
                              "simulation.disturbance)")
     parser.add_argument("--robust-first-step", choices=("on", "off", "both"), default=None,
                         help="DESIGN.md §3.7 constraint (default: controller setting)")

@@ -4,8 +4,10 @@ At a trigger instant ``t_s`` the controller observes ``x``, refines its belief, 
 Problem 1 for the remaining set, runs the trigger-time procedure and applies
 ``u*_{t_s : t_s+τ−1}`` open loop until ``t_s + τ`` (paper Alg. 1). Settled here (DESIGN.md §3):
 
-* §3.3 — Problem 1 infeasible: the event is recorded, the inputs maximising robustness are
-  applied for one step and the next instant is observed.
+* §3.3 — Problem 1 infeasible: the event is recorded, the first input is applied and the next
+  instant is observed. With the robust first step the fallback keeps it (:meth:`_relax`:
+  Problem 1 at the largest achievable margin, the max-robustness inputs, the sets' deepest
+  step); only a state outside the sets is planned without it.
 * §3.4 — an observation in no predicted piece: recorded; the remaining set is recomputed from
   the observed history (updates credited only at observed instants, which never declares a
   sub-task done that may not be).
@@ -13,9 +15,14 @@ Problem 1 for the remaining set, runs the trigger-time procedure and applies
 * §3.7 — the robust first step (``ControllerSettings.robust_first_step``, on by default): the
   first input must keep every successor inside one member of ``𝔛_{t_s+1}^{I'}``.
 * §3.8 — a sub-task that can no longer be met is recorded as a violation and dropped.
+* §3.9 — tolerances (:mod:`stmpc.tolerances`): the trigger procedure reads the sets inward
+  (:class:`~stmpc.control.robust_step.InwardSets`), the robust first step and Problem 1 aim
+  ``TARGET_MARGIN`` inside.
 
 ``mode``: ``"self_triggered"`` (Algorithm 1), ``"periodic"`` (observe and re-solve at every
-instant) or ``"open_loop"`` (solve once at 0, never observe again).
+instant) or ``"open_loop"`` (solve once at 0, never observe again). The controller never
+simulates the plant: :func:`stmpc.control.simulate.simulate` joins it to a plant, e.g. the
+``adversarial`` one (:class:`~stmpc.control.plant.AdversarialPlant`).
 """
 
 from __future__ import annotations
@@ -25,11 +32,11 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from stmpc.control.plant import LinearPlant
+from stmpc.control.plant import AdversarialPlant, LinearPlant
 from stmpc.control.results import Event, RunResult
+from stmpc.control.robust_step import InwardSets, RobustStep, satisfies
 from stmpc.errors import StmpcError
 from stmpc.geometry import ops
-from stmpc.geometry.polytope import HPolytope
 from stmpc.io.cache import load_or_compute
 from stmpc.planning import PlannerSettings, plan
 from stmpc.problem.enums import MODES
@@ -39,7 +46,8 @@ from stmpc.reach.belief import Belief, Piece, predict, refine
 from stmpc.reach.feasible_sets import FeasibleSets
 from stmpc.reach.safe_backend import SafeBackend
 from stmpc.reach.task_geometry import TaskGeometry
-from stmpc.reach.trigger import TriggerContext, trigger_time
+from stmpc.reach.trigger import TriggerContext, is_safe, trigger_time
+from stmpc.tolerances import GEOMETRY_TOL, TARGET_MARGIN
 
 
 @dataclass(frozen=True)
@@ -52,6 +60,8 @@ class RunOptions:
     DESIGN.md §3.4). ``drop_measurements``: instants at which a trigger's measurement is lost;
     the controller then keeps applying its last plan for one more step, predicts its belief
     through that step, and measures at the next instant (event ``measurement_dropped``).
+    ``disturbance``: ``uniform``, ``vertex``, ``zero`` or ``adversarial``
+    (:mod:`stmpc.control.plant`). ``x0``: the run's initial state (default: the scenario's).
     """
 
     disturbance: str = "uniform"
@@ -59,6 +69,7 @@ class RunOptions:
     scale: float = 1.0
     bias: tuple[float, ...] | None = None
     drop_measurements: tuple[int, ...] = ()
+    x0: tuple[float, ...] | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -126,16 +137,18 @@ class SelfTriggeredController:
         system = scenario.system
         self.backend = SafeBackend(make_backend(backend, system.A, system.B, scenario.W),
                                    system.A, system.B, scenario.W)
+        # Safety tests read the sets inward (DESIGN.md §3.9); the robust first step aims
+        # TARGET_MARGIN inside them.
         self.context = (
-            TriggerContext(self.backend, self.geometry, feasible_sets, system.A, system.B,
-                           scenario.W)
+            TriggerContext(self.backend, self.geometry, InwardSets(feasible_sets), system.A,
+                           system.B, scenario.W)
             if feasible_sets is not None else None
         )
+        self.robust = RobustStep(scenario, feasible_sets) if feasible_sets is not None else None
         self.planner_settings = PlannerSettings(
             solver=self.settings.solver, time_limit=self.settings.time_limit,
             gap=self.settings.gap,
         )
-        self._shrunk: dict[tuple[int, frozenset[int]], list[HPolytope]] = {}
         self._state: _RunState | None = None
 
     def fork(self) -> SelfTriggeredController:
@@ -180,6 +193,14 @@ class SelfTriggeredController:
         return (state is not None and state.belief is not None
                 and t - state.plan_start < len(state.planned))
 
+    def planned_after(self, t: int) -> np.ndarray:
+        """The inputs the current plan applies after ``t`` (``(k, m)``, possibly empty): the
+        nominal continuation a plant may look at (the adversarial one does)."""
+        state = self._state
+        if state is None:
+            return np.zeros((0, self.scenario.system.m))
+        return state.planned[t + 1 - state.plan_start:]
+
     def history(self) -> _Trace:
         """What the current run recorded so far (triggers, events, solve times, reasons)."""
         if self._state is None:
@@ -194,10 +215,14 @@ class SelfTriggeredController:
         options = options or RunOptions(self.scenario.simulation.disturbance,
                                         self.scenario.simulation.seed)
         scenario = self.scenario
-        plant = LinearPlant(scenario.system, scenario.W, options.disturbance,
-                            horizon=self.form.horizon, scale=options.scale,
-                            bias=None if not options.bias else np.asarray(options.bias))
-        return simulate(self, plant, seed=options.seed,
+        bias = None if not options.bias else np.asarray(options.bias, dtype=float)
+        if options.disturbance == "adversarial":
+            plant = AdversarialPlant(scenario, scale=options.scale, bias=bias)
+        else:
+            plant = LinearPlant(scenario.system, scenario.W, options.disturbance,
+                                horizon=self.form.horizon, scale=options.scale, bias=bias)
+        x0 = None if options.x0 is None else np.asarray(options.x0, dtype=float)
+        return simulate(self, plant, seed=options.seed, x0=x0,
                         drop_measurements=options.drop_measurements)
 
     def _checked_state(self, t: int, x: np.ndarray) -> np.ndarray:
@@ -250,20 +275,13 @@ class SelfTriggeredController:
     # ----------------------------------------------------------------- pieces of a step
     def robust_step_choices(self, t: int, x: np.ndarray, indices: frozenset[int]
                             ) -> list[list[tuple[np.ndarray, np.ndarray]]] | None:
-        """DESIGN.md §3.7: ``∨_j (H_j B u ≤ h_j − h_W(H_j) − H_j A x)`` over the members
-        ``{y : H_j y ≤ h_j}`` of ``𝔛_{t+1}^{I'}``, ``I' = update_t(I, x)``; ``None`` when that
-        set is empty."""
-        nxt = self.form.update(indices, x, t)
-        key = (t + 1, nxt)
-        if key not in self._shrunk:
-            shrunk = [ops.pontryagin_difference(S, self.scenario.W)
-                      for S in self.feasible_sets.get(t + 1, nxt)]
-            self._shrunk[key] = [S for S in shrunk if not ops.is_empty(S)]
-        members = self._shrunk[key]
-        if not members:
+        """DESIGN.md §3.7: ``∨_j (H_j B u ≤ h_j − h_W(H_j) − H_j A x − ε‖H_j‖)`` over the members
+        ``{y : H_j y ≤ h_j}`` of ``𝔛_{t+1}^{I'}``, ``I' = update_t(I, x)``, ``ε = TARGET_MARGIN``
+        (§3.9); ``None`` when that set is empty."""
+        if self.robust is None:
             return None
-        A, B = self.scenario.system.A, self.scenario.system.B
-        return [[(S.A @ B, S.b - S.A @ (A @ x)) for S in members]]
+        rows = self.robust.choices(t, x, self.form.update(indices, x, t))
+        return None if rows is None else [rows]
 
     def lost_subtasks(self, t: int, x: np.ndarray, indices: frozenset[int]) -> list[int]:
         """Sub-tasks of ``I`` that can no longer be met at ``t``: a deadline already passed, a G
@@ -273,7 +291,7 @@ class SelfTriggeredController:
             sub = self.form.subtasks[i]
             if sub.b < t:
                 lost.append(i)
-            elif sub.a <= t and not bool(self.form.keep_region(i).holds(x, tol=1e-9)):
+            elif sub.a <= t and not bool(self.form.keep_region(i).holds(x, tol=GEOMETRY_TOL)):
                 lost.append(i)
         return lost
 
@@ -316,30 +334,95 @@ class SelfTriggeredController:
     def _plan(self, t: int, x: np.ndarray, indices: frozenset[int]) -> tuple[np.ndarray, bool]:
         """Alg. 1 line 5: Problem 1 with the robust first step when enabled, and the fallbacks
         of DESIGN.md §3.3; returns the inputs to apply from ``t`` and whether they are a
-        solution of Problem 1."""
+        solution of Problem 1 at ``K``.
+
+        The margin is ``K + TARGET_MARGIN`` so plans land strictly inside (§3.9): a nominal
+        plan at margin ``K`` whose belief just touches a set's boundary (``K`` equal to the
+        half-width of ``W``) passes the inward safety test. With the
+        robust first step, an infeasible Problem 1 is relaxed *keeping* the step
+        (:meth:`_relax`); only when no input keeps every successor inside the next feasible set
+        (the state is outside the sets: an off-model plant) is it planned without the step.
+        """
         settings, trace = self.settings, self._state.trace
-        choices = ()
-        if settings.robust_first_step and self.feasible_sets is not None:
-            robust = self.robust_step_choices(t, x, indices)
-            if robust is None:
-                trace.event(t, "robust_step_unavailable", "next feasible set is empty")
-            else:
-                choices = robust
-        result = plan(self.scenario, t, x, indices, settings.K, first_input_choices=choices,
+        K = settings.K + TARGET_MARGIN
+        steps = self.form.horizon - t
+        if not settings.robust_first_step or self.robust is None or steps == 0:
+            result = self._record(t, plan(self.scenario, t, x, indices, K,
+                                          settings=self.planner_settings))
+            return self._usable_inputs(result, steps), result.feasible
+        nxt = self.form.update(indices, x, t)
+        choices = self.robust.choices(t, x, nxt)
+        if choices is None:
+            trace.event(t, "robust_step_unavailable",
+                        "the next feasible set is empty: the state is outside the sets; "
+                        "planned without the robust first step")
+            result = self._record(t, plan(self.scenario, t, x, indices, K,
+                                          settings=self.planner_settings))
+            return self._usable_inputs(result, steps), result.feasible
+        result = plan(self.scenario, t, x, indices, K, first_input_choices=[choices],
                       settings=self.planner_settings)
-        if not result.feasible and choices:
+        if result.feasible and satisfies(result.inputs[0], choices):
+            self._record(t, result)
+            return self._usable_inputs(result, steps), True
+        self._record(t, result, solve_time=False)
+        return self._relax(t, x, indices, nxt, choices, result, K), False
+
+    def _relax(self, t: int, x: np.ndarray, indices: frozenset[int], nxt: frozenset[int],
+               choices: list, result, K: float) -> np.ndarray:
+        """DESIGN.md §3.3 with the robust first step kept, in order: Problem 1 at the largest
+        achievable margin ``K' < K`` (when it is positive), the inputs maximising robustness,
+        the sets' deepest step (:meth:`RobustStep.deepest`); and only when even that reaches
+        no member (``x`` outside the sets), Problem 1 without the robust first step."""
+        trace, steps = self._state.trace, self.form.horizon - t
+        spent = result.solve_time
+        rho = result.max_robustness
+        inputs = None
+        if result.status == "infeasible" and np.all(np.isfinite(result.inputs)) \
+                and satisfies(result.inputs[0], choices):
+            inputs = self._usable_inputs(result, steps)
+            relaxed = min(K, rho) - max(1e-6, 1e-6 * abs(rho)) if np.isfinite(rho) else -1.0
+            if relaxed >= TARGET_MARGIN:
+                again = plan(self.scenario, t, x, indices, relaxed, first_input_choices=[choices],
+                             settings=self.planner_settings)
+                spent += again.solve_time
+                if again.feasible and satisfies(again.inputs[0], choices):
+                    inputs = self._usable_inputs(again, steps)
+                    trace.event(t, "relaxed_margin",
+                                f"Problem 1 solved at K = {relaxed:.6g} < {K:.6g} with the "
+                                "robust first step")
+            else:
+                trace.event(t, "relaxed_margin", "the inputs maximising robustness "
+                            f"(ρ* = {rho:.6g}) with the robust first step")
+        if inputs is None:
+            deepest = self.robust.deepest(t, x, nxt)
+            if deepest.u is not None and deepest.depth >= -GEOMETRY_TOL:
+                inputs = self._usable_inputs(result, steps).copy()
+                inputs[0] = deepest.u
+                trace.event(t, "deepest_step",
+                            "the sets' one-step controller (successors "
+                            f"{deepest.depth:.3g} deep in the next feasible set)")
+        if inputs is None:
             trace.event(t, "robust_step_infeasible",
-                        "Problem 1 with the robust first step: " + result.message)
-            result = plan(self.scenario, t, x, indices, settings.K,
-                          settings=self.planner_settings)
-        trace.plan_times.append(result.solve_time)
+                        "no input keeps every successor inside the next feasible set (the "
+                        "state is outside the sets); planned without the robust first step")
+            again = plan(self.scenario, t, x, indices, K, settings=self.planner_settings)
+            spent += again.solve_time
+            inputs = self._usable_inputs(again, steps)
+        trace.plan_times.append(spent)
+        return inputs
+
+    def _record(self, t: int, result, solve_time: bool = True):
+        """Record the events of one Problem 1 answer (and its solve time)."""
+        trace = self._state.trace
+        if solve_time:
+            trace.plan_times.append(result.solve_time)
         if result.status == "time_limit":
             trace.event(t, "time_limit", "solver time limit; incumbent used")
         if not result.feasible:
             kind = {"infeasible": "infeasible", "error": "solver_error"}.get(result.status,
                                                                            "no_solution")
             trace.event(t, kind, result.message)
-        return self._usable_inputs(result, self.form.horizon - t), result.feasible
+        return result
 
     def _usable_inputs(self, result, steps: int) -> np.ndarray:
         """The planned inputs, or the centre of ``U`` repeated when the solver gave none."""
@@ -363,6 +446,11 @@ class SelfTriggeredController:
             belief = predict((Piece.observed(x, indices),), t, planned[0], self.backend,
                              self.geometry, self.scenario.W, self.scenario.system.B,
                              self.scenario.system.A)
+            if not feasible and self.settings.robust_first_step \
+                    and not is_safe(belief, t + 1, self.context):
+                trace.event(t, "unsafe_first_step",
+                            "the predicted belief at t+1 is not inside the feasible sets; the "
+                            "planned input is applied for one step anyway")
             return 1, belief
         result = trigger_time(t, x, indices, planned, self.context, self.settings.T_max, T)
         trace.trigger_compute.append(result.elapsed)

@@ -12,6 +12,13 @@ Disturbance models:
 bounding box otherwise). ``vertex``: i.i.d. uniform over the vertices of ``W`` (each component
 ``±`` its half-width for a box: the worst case for drift). ``zero``: the centre of ``W``'s
 bounding box (the origin for a symmetric ``W``). Randomness only through the ``Generator``.
+
+``adversarial`` depends on the closed loop, so it is not sampled in advance
+(:class:`AdversarialPlant`): at each step the plant picks the vertex of ``W`` that puts the
+next state least deep inside the next feasible set (the depth of :func:`stmpc.tolerances.depth`,
+largest over the set's members), breaking ties (depths within ``ADVERSARIAL_TIE``) by the
+lowest robustness of the task on the states so far, that successor and the plan's nominal
+continuation from it (:func:`adversarial_disturbance`). Deterministic: it uses no randomness.
 """
 
 from __future__ import annotations
@@ -25,6 +32,10 @@ from stmpc.errors import StmpcError
 from stmpc.geometry import ops
 from stmpc.geometry.polytope import HPolytope
 from stmpc.problem.enums import DISTURBANCE_MODELS
+from stmpc.semantics.robustness import task_robustness_batch
+
+ADVERSARIAL_TIE = 1e-9
+"""Depths closer than this count as a tie for the adversarial model."""
 
 
 def _as_box(W: HPolytope) -> tuple[np.ndarray, np.ndarray] | None:
@@ -44,6 +55,9 @@ def sample_disturbances(W: HPolytope, model: str, steps: int, rng: np.random.Gen
     if model not in DISTURBANCE_MODELS:
         raise StmpcError(f"unknown disturbance model {model!r}; choose one of "
                          f"{', '.join(DISTURBANCE_MODELS)}")
+    if model == "adversarial":
+        raise StmpcError("adversarial disturbances depend on the closed loop; they are chosen "
+                         "step by step (AdversarialPlant), not sampled in advance")
     n = W.dim
     box = _as_box(W)
     if model == "zero":
@@ -70,6 +84,37 @@ def sample_disturbances(W: HPolytope, model: str, steps: int, rng: np.random.Gen
         out[filled : filled + take] = good[:take]
         filled += take
     return out
+
+
+def disturbance_vertices(W: HPolytope) -> np.ndarray:
+    """The vertices of ``W``, shape ``(k, n)`` (the corners of a box without a vertex
+    enumeration)."""
+    box = _as_box(W)
+    if box is not None:
+        lower, upper = box
+        n = W.dim
+        picks = (np.arange(1 << n)[:, None] >> np.arange(n)) & 1
+        return np.where(picks.astype(bool), upper, lower)
+    return ops.vertices(W)
+
+
+def adversarial_disturbance(candidates: np.ndarray,
+                            depth_of: Callable[[np.ndarray], np.ndarray],
+                            robustness_of: Callable[[np.ndarray], np.ndarray]) -> np.ndarray:
+    """The candidate ``w`` (rows of ``candidates``, ``(k, n)``) of smallest depth; of those
+    within ``ADVERSARIAL_TIE`` of the minimum, the one of smallest robustness (then the first).
+
+    ``depth_of`` and ``robustness_of`` take a ``(j, n)`` array of candidates and return ``(j,)``.
+    """
+    candidates = np.asarray(candidates, dtype=float)
+    depths = np.asarray(depth_of(candidates), dtype=float).reshape(-1)
+    finite = np.where(np.isnan(depths), -np.inf, depths)
+    low = float(np.min(finite))
+    tied = np.flatnonzero((finite == low) | (np.isfinite(low) & (finite <= low + ADVERSARIAL_TIE)))
+    if len(tied) == 1:
+        return candidates[tied[0]].copy()
+    scores = np.asarray(robustness_of(candidates[tied]), dtype=float).reshape(-1)
+    return candidates[tied[int(np.argmin(scores))]].copy()
 
 
 # --------------------------------------------------------------------------- plants
@@ -169,3 +214,70 @@ class CallablePlant:
     def disturbance(self, t: int) -> np.ndarray:
         """The effective disturbance of step ``t`` (zeros without a model)."""
         return self._effective.get(t, np.zeros(0))
+
+
+class AdversarialPlant:
+    """The model with the ``adversarial`` disturbance (module docstring): at each step the
+    vertex of ``W`` (times ``scale``, plus ``bias``) least deep in the next feasible set of the
+    plant's own remaining set, ties by the lowest robustness of the nominal continuation.
+
+    It reads the controller it plays against (its feasible sets and current plan):
+    :func:`stmpc.control.simulate.simulate` hands it over through :meth:`bind`.
+    """
+
+    def __init__(self, scenario, *, scale: float = 1.0, bias: np.ndarray | None = None):
+        self.scenario, self.system = scenario, scenario.system
+        self.form = scenario.normal_form
+        self.candidates = float(scale) * disturbance_vertices(scenario.W)
+        if bias is not None:
+            self.candidates = self.candidates + np.asarray(bias, dtype=float)
+        self.controller = None
+        self.disturbances = np.zeros((self.form.horizon, self.system.n))
+        self._states: list[np.ndarray] = []
+        self._indices = self.form.all_indices
+
+    def bind(self, controller) -> None:
+        """Play against ``controller`` (a
+        :class:`~stmpc.control.closed_loop.SelfTriggeredController`)."""
+        self.controller = controller
+
+    def reset(self, x0: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """Start at ``x0`` with the whole task pending (``rng`` is not used)."""
+        x0 = np.asarray(x0, dtype=float)
+        self._states, self._indices = [x0], self.form.all_indices
+        self.disturbances = np.zeros((self.form.horizon, self.system.n))
+        return x0
+
+    def step(self, t: int, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """``A x + B u + w_t`` with the adversarial ``w_t``."""
+        system, ctl = self.system, self.controller
+        nominal = system.A @ x + system.B @ np.asarray(u, dtype=float).reshape(-1)
+        nxt = self.form.update(self._indices, x, t)
+        robust = getattr(ctl, "robust", None)
+        rest = ctl.planned_after(t) if ctl is not None else np.zeros((0, system.m))
+        past = np.array(self._states)
+
+        def depth_of(ws: np.ndarray) -> np.ndarray:
+            if robust is None:
+                return np.zeros(len(ws))
+            return robust.depths(t + 1, nominal + ws, nxt)
+
+        def robustness_of(ws: np.ndarray) -> np.ndarray:
+            paths = [nominal + ws]  # (j, n) per instant, w = 0 after this step
+            for v in rest:
+                paths.append(paths[-1] @ system.A.T + system.B @ v)
+            future = np.stack(paths, axis=1)
+            whole = np.concatenate([np.broadcast_to(past, (len(ws),) + past.shape), future],
+                                   axis=1)
+            return task_robustness_batch(self.scenario.task, whole)
+
+        w = adversarial_disturbance(self.candidates, depth_of, robustness_of)
+        self.disturbances[t] = w
+        self._indices = nxt
+        state = nominal + w
+        self._states.append(state)
+        return state
+
+    def disturbance(self, t: int) -> np.ndarray:
+        """``w_t`` of the current run."""
+        return self.disturbances[t]

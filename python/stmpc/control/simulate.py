@@ -34,6 +34,8 @@ def simulate(controller, plant: Plant, *, seed: int = 0, x0: np.ndarray | None =
     scenario = ctl.scenario
     T, n, m = ctl.form.horizon, scenario.system.n, scenario.system.m
     rng = np.random.default_rng(seed)
+    if hasattr(plant, "bind"):  # a plant that plays against the controller (adversarial)
+        plant.bind(ctl)
     x = plant.reset(np.asarray(scenario.x0 if x0 is None else x0, dtype=float), rng)
     drops = set(drop_measurements) - {0}
     states, inputs = [x], []

@@ -21,6 +21,7 @@ class Disturbance(StrEnum):
     UNIFORM = "uniform"
     VERTEX = "vertex"
     ZERO = "zero"
+    ADVERSARIAL = "adversarial"
 
 
 class Solver(StrEnum):

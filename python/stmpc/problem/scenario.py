@@ -20,7 +20,7 @@ from stmpc.problem.system import LinearSystem
 from stmpc.spec.ast import Task
 from stmpc.spec.normal_form import NormalForm, normalize
 
-DisturbanceModel = Literal["uniform", "vertex", "zero"]
+DisturbanceModel = Literal["uniform", "vertex", "zero", "adversarial"]
 
 
 @dataclass(frozen=True)
