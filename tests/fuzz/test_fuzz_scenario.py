@@ -48,9 +48,10 @@ def has_a_point(A: np.ndarray, b: np.ndarray) -> bool:
     keep = scale > 0
     if np.any(b[~keep] < 0):
         return False
-    A, b = A[keep] / scale[keep, None], b[keep] / scale[keep]
-    norms = np.linalg.norm(A, axis=1)
-    A, b = A / norms[:, None], b / norms
+    with np.errstate(over="ignore"):  # a bound of 1e300 over a row of 5e-324 is +inf
+        A, b = A[keep] / scale[keep, None], b[keep] / scale[keep]
+        norms = np.linalg.norm(A, axis=1)
+        A, b = A / norms[:, None], b / norms
     res = linprog(np.zeros(A.shape[1]), A_ub=A, b_ub=b + 1e-9, bounds=[(None, None)] * A.shape[1],
                   method="highs")
     return res.status == 0
