@@ -55,10 +55,12 @@ def test_cache_round_trip_and_corruption(drone, drone_sets, tmp_path):
     document = json.loads(path.read_text())
     document["sets"]["sets"][0]["members"][0]["b"][0] += 1.0  # tamper: checksum must fail
     path.write_text(json.dumps(document))
-    third = load_or_compute(drone, tmp_path)
+    with pytest.warns(RuntimeWarning, match="fails its checksum"):
+        third = load_or_compute(drone, tmp_path)
     assert not third.from_cache
     path.write_text(path.read_text()[:100])  # truncated file
-    assert not load_or_compute(drone, tmp_path).from_cache
+    with pytest.warns(RuntimeWarning, match="not a valid cache entry"):
+        assert not load_or_compute(drone, tmp_path).from_cache
     assert FeasibleSets.from_json(third.to_json()).n_polytopes == third.n_polytopes
 
 
