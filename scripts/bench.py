@@ -8,6 +8,22 @@ Sections (``--section``):
   median, the interquartile range and min/max per solver and K, the ratio of the medians, the
   optimal costs, and the machine's core count. The first ``bnb`` call of a fresh planner (which
   also builds the cached rows of ``(t, I)``) is reported on its own as ``cold``.
+  Then two generated families, each instance solved at ``t = 0`` with ``K = 0.15`` by bnb
+  (median of ``--repeats`` solves, at most ``--budget`` seconds each instance), SCIP (one
+  solve, ``--scip-time-limit``) and Gurobi on the MIQP SCIP writes (when ``gurobipy`` is
+  importable; ``Threads = 1``), with the ratios of the medians and the costs:
+
+  - *sub-tasks*: the 4-state planar double integrator of ``scenarios/planar.toml``, T = 24,
+    ``N`` targets ``F[2i, 2i+10]`` (unit boxes on a circle of radius 4) plus one ``G``
+    arena, ``N`` in ``--subtasks`` (default 1…8);
+  - *horizon*: the drone of ``scenarios/drone.toml`` with every time bound and ``T`` scaled
+    by ``T/20``, ``T`` in ``--horizons`` (default 20 40 80 160);
+  - *L1*: both families' small members with the cost ``Σ|u_k|``: the LP branch and bound
+    against SCIP's MILP;
+  - *warm*: the drone inside its closed loop: every Problem 1 of a disturbed run solved cold
+    and warm-started from the previous plan.
+
+  ``--quick`` keeps ``N ≤ 4``, ``T ≤ 40`` and 3 repeats.
 
 * ``closed_loop`` — the self-triggered loop on each scenario of ``--scenarios`` (default the
   drone and the planar double integrator) with the set backend ``--backend``: the cold
@@ -85,7 +101,161 @@ def bench_planner(args: argparse.Namespace) -> int:
         if "bnb" in results and "scip" in results:
             ratio = results["scip"][1]["median"] / results["bnb"][1]["median"]
             print(f"{K:>6g} {'ratio':>6}      scip/bnb median = {ratio:.0f}x")
+    if args.families:
+        bench_families(args)
     return 0
+
+
+PLANAR = ROOT / "scenarios" / "planar.toml"
+FAMILY_K = 0.15
+
+
+def planar_subtasks(N: int, T: int = 24, cost: str = "quadratic"):
+    """The sub-task family: planar double integrator, ``N`` targets in windows, one ``G``."""
+    import math
+    import tomllib
+
+    from stmpc.experiments.scenario_file import scenario_from_dict
+
+    data = tomllib.loads(PLANAR.read_text())
+    parts = []
+    for i in range(N):
+        angle = -math.pi / 2 + 2 * math.pi * i / 8
+        cx, cy = 5 + 4 * math.cos(angle), 5 + 4 * math.sin(angle)
+        parts.append(f"F[{2 * i},{min(T, 2 * i + 10)}] (px in [{cx - 0.5:.3f},{cx + 0.5:.3f}]"
+                     f" & py in [{cy - 0.5:.3f},{cy + 0.5:.3f}])")
+    parts.append(f"G[0,{T}] (px in [-1,11] & py in [-1,11])")
+    data["name"] = f"planar-N{N}"
+    data["system"]["x0"] = [5.0, 5.0, 0.0, 0.0]
+    data["task"] = {"horizon": T, "spec": " & ".join(parts), "cost": cost}
+    return scenario_from_dict(data)
+
+
+def drone_horizon(T: int, cost: str = "quadratic"):
+    """The horizon family: the drone with every time bound and the horizon scaled by T/20."""
+    import re
+    import tomllib
+
+    from stmpc.experiments.scenario_file import scenario_from_dict
+
+    data = tomllib.loads(DRONE.read_text())
+    scale = T / data["task"]["horizon"]
+    data["name"] = f"drone-T{T}"
+    data["task"]["spec"] = re.sub(
+        r"(F|G|U'|U)\[(\d+),(\d+)\]",
+        lambda mt: f"{mt[1]}[{round(int(mt[2]) * scale)},{round(int(mt[3]) * scale)}]",
+        data["task"]["spec"])
+    data["task"]["horizon"] = T
+    data["task"]["cost"] = cost
+    return scenario_from_dict(data)
+
+
+def _timed_plans(scenario, settings, repeats: int, budget: float, **kw):
+    """Solve Problem 1 at t = 0 up to ``repeats`` times (stop after ``budget`` s); the last
+    result and the solve times. The first call (building the cached rows) is not timed."""
+    import time
+
+    from stmpc.planning import Planner
+
+    planner = Planner(scenario)
+    indices = scenario.normal_form.all_indices
+    first = planner.plan(0, scenario.x0, indices, FAMILY_K, settings=settings, **kw)
+    times, last, start = [], first, time.perf_counter()
+    for _ in range(repeats):
+        last = planner.plan(0, scenario.x0, indices, FAMILY_K, settings=settings, **kw)
+        times.append(last.solve_time)
+        if time.perf_counter() - start > budget:
+            break
+    if not times:
+        times = [first.solve_time]
+    return last, times
+
+
+def _gurobi_time(scenario, time_limit: float) -> tuple[float, float] | None:
+    """``(seconds, objective)`` of Gurobi on the model SCIP writes, or None without gurobipy."""
+    try:
+        import gurobipy
+    except ImportError:
+        return None
+    import tempfile
+    import time
+
+    from stmpc.planning import Planner
+    from stmpc.planning.instance import instantiate
+    from stmpc.planning.scip_adapter import write_model
+
+    planner = Planner(scenario)
+    inst = instantiate(planner.rows(0, scenario.normal_form.all_indices), scenario.x0, FAMILY_K)
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "problem1.mps"
+        write_model(inst, scenario.cost, path)
+        model = gurobipy.read(str(path))
+        model.Params.Threads = 1
+        model.Params.OutputFlag = 0
+        model.Params.TimeLimit = time_limit
+        model.Params.MIPGap = 1e-6
+        start = time.perf_counter()
+        model.optimize()
+        return time.perf_counter() - start, float(model.ObjVal)
+
+
+def _family_rows(name: str, sizes, make, args: argparse.Namespace, cost: str = "quadratic"
+                 ) -> list[tuple]:
+    """One row per instance of a family: (size, bnb stats, nodes, cost, scip, gurobi)."""
+    from stmpc.planning import PlannerSettings
+
+    rows = []
+    for size in sizes:
+        scenario = make(size, cost=cost)
+        bnb, times = _timed_plans(scenario, PlannerSettings(solver="bnb"), args.repeats,
+                                  args.budget)
+        scip = None
+        if args.scip_time_limit > 0:
+            scip_res, scip_times = _timed_plans(
+                scenario, PlannerSettings(solver="scip", time_limit=args.scip_time_limit,
+                                          gap=1e-6), 1, 0.0)
+            scip = (scip_times[0], scip_res.cost, scip_res.status)
+        gurobi = _gurobi_time(scenario, args.scip_time_limit or 60.0)
+        rows.append((size, bnb, _stats(times), len(times), scip, gurobi))
+        print(f"  {name} {size}: bnb {np.median(times) * 1e3:.2f} ms", file=sys.stderr)
+    return rows
+
+
+def _print_family(title: str, label: str, rows: list[tuple]) -> None:
+    print(f"\n{title}")
+    header = (f"{label:>4} {'n':>4} {'bnb med':>10} {'IQR':>9} {'nodes':>7} {'bnb cost':>12} "
+              f"{'scip':>10} {'scip/bnb':>9} {'scip cost':>12} {'gurobi':>10} {'gur/bnb':>8}")
+    print(header)
+    print("-" * len(header))
+    for size, bnb, st, n, scip, gurobi in rows:
+        med = st["median"]
+        line = (f"{size:>4} {n:>4d} {med:>10.3f} {st['iqr']:>9.3f} {bnb.nodes:>7d} "
+                f"{bnb.cost:>12.6f}")
+        if scip is None:
+            line += f" {'-':>10} {'-':>9} {'-':>12}"
+        else:
+            flag = "" if scip[2] == "optimal" else "*"
+            line += (f" {scip[0] * 1e3:>9.1f}{flag or ' '} {scip[0] * 1e3 / med:>8.1f}x "
+                     f"{scip[1]:>12.6f}")
+        if gurobi is None:
+            line += f" {'n/a':>10} {'-':>8}"
+        else:
+            line += f" {gurobi[0] * 1e3:>10.1f} {gurobi[0] * 1e3 / med:>7.2f}x"
+        print(line)
+
+
+def bench_families(args: argparse.Namespace) -> None:
+    """The sub-task and horizon families (see the module docstring)."""
+    subtasks = [n for n in args.subtasks if not args.quick or n <= 4]
+    horizons = [T for T in args.horizons if not args.quick or T <= 40]
+    print("\ntimes in ms (PlanResult.solve_time, rows cached); * = SCIP stopped at its time "
+          f"limit ({args.scip_time_limit:g} s, gap 1e-6); gurobi n/a: gurobipy not importable")
+    if subtasks:
+        _print_family(f"sub-task family (planar, T = 24, N targets + one G, K = {FAMILY_K})",
+                      "N", _family_rows("N", subtasks, planar_subtasks, args))
+    if horizons:
+        _print_family(f"horizon family (drone, bounds and T scaled, K = {FAMILY_K})", "T",
+                      _family_rows("T", horizons, drone_horizon, args))
 
 
 def _closed_loop_figures(path: Path, args: argparse.Namespace) -> dict[str, dict[str, float]]:
@@ -184,6 +354,18 @@ def build_parser() -> argparse.ArgumentParser:
                         help="robustness thresholds (planner section)")
     parser.add_argument("--repeats", type=int, default=50, help="bnb solves per K")
     parser.add_argument("--scip-repeats", type=int, default=5, help="SCIP solves per K")
+    parser.add_argument("--subtasks", type=int, nargs="*", default=list(range(1, 9)),
+                        help="sub-task family sizes N (planner section)")
+    parser.add_argument("--horizons", type=int, nargs="*", default=[20, 40, 80, 160],
+                        help="horizon family sizes T (planner section)")
+    parser.add_argument("--budget", type=float, default=5.0,
+                        help="seconds of bnb repeats per family instance (planner section)")
+    parser.add_argument("--scip-time-limit", type=float, default=30.0,
+                        help="SCIP time limit per family instance, 0 skips SCIP (planner)")
+    parser.add_argument("--no-families", dest="families", action="store_false",
+                        help="only the drone table (planner section)")
+    parser.add_argument("--quick", action="store_true",
+                        help="small family members only (N <= 4, T <= 40), 3 repeats")
     parser.add_argument("--scenarios", type=Path, nargs="+",
                         default=[DRONE, ROOT / "scenarios" / "planar.toml"],
                         help="scenario files (closed_loop section; ratios to the first)")
@@ -198,6 +380,9 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     """Run the chosen sections in order; the exit code is the first non-zero one."""
     args = build_parser().parse_args(argv)
+    if args.quick:
+        args.repeats = min(args.repeats, 3)
+        args.scip_repeats = min(args.scip_repeats, 1)
     code = 0
     for name in args.section or list(SECTIONS):
         func, _ = SECTIONS[name]
