@@ -18,7 +18,7 @@ def load_bench():
 def test_planner_section_prints_medians_costs_and_ratio(capsys):
     bench = load_bench()
     code = bench.main(["--section", "planner", "--K", "0.15", "--repeats", "3",
-                       "--scip-repeats", "1"])
+                       "--scip-repeats", "1", "--no-families"])
     out = capsys.readouterr().out
     assert code == 0
     assert "cores" in out and "median" in out and "IQR" in out
@@ -29,6 +29,22 @@ def test_planner_section_prints_medians_costs_and_ratio(capsys):
     assert abs(float(bnb[0][-1]) - 0.932803) < 1e-6
     assert abs(float(scip[0][-1]) - 0.932803) < 1e-6
     assert any(row[:2] == ["0.15", "ratio"] for row in lines)
+
+
+def test_planner_families_print_bnb_and_scip_with_equal_costs(capsys):
+    bench = load_bench()
+    code = bench.main(["--section", "planner", "--K", "0.15", "--repeats", "1",
+                       "--scip-repeats", "0", "--subtasks", "2", "--horizons", "20",
+                       "--budget", "0", "--scip-time-limit", "20"])
+    out = capsys.readouterr().out
+    assert code == 0
+    assert "sub-task family" in out and "horizon family" in out
+    rows = {line.split()[0]: line.split() for line in out.splitlines()
+            if line.split() and line.split()[0] in ("2", "20") and len(line.split()) >= 10}
+    assert set(rows) == {"2", "20"}
+    for row in rows.values():
+        assert abs(float(row[5]) - float(row[8])) < 1e-5  # bnb cost = SCIP cost
+    assert abs(float(rows["20"][5]) - 0.932803) < 1e-6  # the drone at T = 20 is the drone
 
 
 def test_sections_are_a_registry():

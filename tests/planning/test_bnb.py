@@ -56,13 +56,18 @@ def test_time_limit_after_an_incumbent_keeps_it(drone_scenario, monkeypatch):
     inst = drone_instance(sc, 0.15)
     H = planner_for(sc).hessian(0)
     exact = bnb.solve_bnb(inst, H)
-    ticks = iter(range(10**6))
-    # the clock passes the deadline right after the root node has been expanded: one child
-    # of the root was already a feasible leaf, so that incumbent is returned
-    monkeypatch.setattr(bnb, "_clock", lambda: float(next(ticks)))
-    out = bnb.solve_bnb(inst, H, deadline=0.5)
+    # the clock ticks once per node: the first deadline at which an incumbent exists but the
+    # search is not finished returns that incumbent (here already the optimum, found by the
+    # first dive, but not yet proved: the gap is positive)
+    outs = []
+    for deadline in np.arange(0.5, exact.nodes + 0.5):
+        ticks = iter(range(10**6))
+        monkeypatch.setattr(bnb, "_clock", lambda ticks=ticks: float(next(ticks)))
+        outs.append(bnb.solve_bnb(inst, H, deadline=float(deadline)))
+    assert outs[0].status == "no_solution"
+    out = next(o for o in outs if o.status != "no_solution")
     assert out.status == "time_limit"
-    assert out.value > exact.value * 1.5
+    assert out.value >= exact.value * (1 - 1e-12) and out.nodes < exact.nodes
     assert 0.0 < out.gap < 1.0
     assert np.all(inst.A[inst.base_rows] @ out.u <= inst.beta[inst.base_rows] + 1e-9)
     # a deadline already past before the first node: no incumbent

@@ -202,7 +202,7 @@ def test_scip_failure_is_reported_as_error(drone_scenario, monkeypatch):
 def test_bnb_node_failure_is_reported_as_error(drone_scenario, monkeypatch):
     from stmpc.planning import daqp_adapter
 
-    def broken(self, row_upper):
+    def broken(self, row_upper, warm=None):
         raise SolverError("DAQP failed on a node QP with exit flag -2")
 
     monkeypatch.setattr(daqp_adapter.RowSwitchedQP, "solve", broken)

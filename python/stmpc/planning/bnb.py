@@ -91,9 +91,13 @@ class _Checker:
 
     def satisfied(self, u: np.ndarray) -> np.ndarray:
         """Whether each disjunction holds at ``u`` (rows to ``SAT_TOL``), shape ``(D,)``."""
+        return self.satisfied_slack(self.A @ u - self.beta)
+
+    def satisfied_slack(self, slack: np.ndarray) -> np.ndarray:
+        """:meth:`satisfied` from the row slacks ``A u − β`` ``(R,)``."""
         if not self.n_disj:
             return np.zeros(0, dtype=bool)
-        slack = np.append(self.A @ u - self.beta, -np.inf)
+        slack = np.append(slack, -np.inf)
         alt_viol = np.maximum.reduceat(slack[self.cat], self.starts)
         alt_ok = alt_viol <= SAT_TOL
         disj_ok = np.logical_or.reduceat(alt_ok, self.first[:-1])
@@ -105,15 +109,37 @@ class _Checker:
 
 
 def solve_bnb(inst: Problem1Instance, H: np.ndarray, *, gap: float = 1e-9,
-              deadline: float = float("inf")) -> BnbOutcome:
+              deadline: float = float("inf"), guess: np.ndarray | None = None) -> BnbOutcome:
     """Minimise ``½ uᵀHu`` over Problem 1 (``H`` ``(N·m, N·m)`` positive definite).
 
     ``deadline`` is a :func:`time.perf_counter` value after which the search stops; the
-    outcome's ``value`` is ``½ uᵀHu``.
+    outcome's ``value`` is ``½ uᵀHu``. ``guess`` (``(N·m,)``, e.g. the previous plan shifted)
+    seeds the incumbent: the alternative of every disjunction closest to it is committed and
+    that one QP solved (see :func:`_seed`); the answer is exact with or without it.
     """
     d = inst.n_vars
     qp = RowSwitchedQP(H, np.zeros(d), inst.A, inst.u_lower, inst.u_upper)
-    return _search(qp, inst, inst.A, inst.beta, d, gap, deadline)
+    metric = row_metric(np.asarray(H, dtype=float), inst.A, inst.m)
+    return _search(qp, inst, inst.A, inst.beta, d, gap, deadline, metric, guess)
+
+
+def row_metric(H: np.ndarray, A: np.ndarray, m: int) -> np.ndarray:
+    """``√(a_r H⁻¹ a_rᵀ)`` per row: the ``H``-distance from ``u`` to ``{a_r·u ≤ b}`` is
+    ``(a_r·u − b)₊ / √(a_r H⁻¹ a_rᵀ)``. ``H`` block diagonal with ``(m, m)`` blocks (the
+    planner's ``2·blockdiag(R)``) is inverted block by block, otherwise densely."""
+    d = H.shape[0]
+    if d == 0:
+        return np.zeros(A.shape[0])
+    N = d // m
+    blocks = H.reshape(N, m, N, m)
+    diag = blocks[np.arange(N), :, np.arange(N), :]  # (N, m, m)
+    if N * m == d and np.count_nonzero(H) == np.count_nonzero(diag):
+        inv = np.linalg.inv(diag)
+        Ab = A.reshape(A.shape[0], N, m)
+        sq = np.einsum("rki,kij,rkj->r", Ab, inv, Ab)
+    else:
+        sq = np.einsum("rd,rd->r", A, np.linalg.solve(H, A.T).T)
+    return np.sqrt(np.maximum(sq, 0.0))
 
 
 def maximise_margin_bnb(inst: Problem1Instance, *, gap: float = 1e-9,
@@ -132,22 +158,41 @@ def maximise_margin_bnb(inst: Problem1Instance, *, gap: float = 1e-9,
     f = np.zeros(d + 1)
     f[-1] = -1.0
     lp = RowSwitchedQP(None, f, A, np.append(inst.u_lower, lo), np.append(inst.u_upper, hi))
-    out = _search(lp, inst, A, inst.beta0, d + 1, gap, deadline)
+    out = _search(lp, inst, A, inst.beta0, d + 1, gap, deadline, None, None)
     return BnbOutcome(out.status, out.u[:d], -out.value, out.nodes, out.gap)
 
 
+def _distances(check: _Checker, slack: np.ndarray, metric: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """``(alt, disj)``: lower bounds on the ``H``-distance from ``u`` (row slacks ``slack``)
+    to each alternative's rows (the largest single-row distance) and to each disjunction (the
+    smallest over its alternatives); sub-disjunctions are ignored, which keeps them bounds."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        row = np.where(slack > SAT_TOL, slack / metric, 0.0)
+    row = np.append(np.nan_to_num(row, nan=np.inf, posinf=np.inf), 0.0)
+    alt = np.maximum.reduceat(row[check.cat], check.starts)
+    disj = np.minimum.reduceat(alt, check.first[:-1])
+    return alt, disj
+
+
 def _search(solver: RowSwitchedQP, inst: Problem1Instance, A: np.ndarray, beta: np.ndarray,
-            d: int, gap: float, deadline: float) -> BnbOutcome:
-    """Depth-first branch and bound of the module docstring over rows ``A z ≤ beta``."""
+            d: int, gap: float, deadline: float, metric: np.ndarray | None,
+            guess: np.ndarray | None) -> BnbOutcome:
+    """Depth-first branch and bound of the module docstring over rows ``A z ≤ beta``.
+
+    With ``metric`` (QP nodes, ``H`` positive definite) children are pushed unsolved with the
+    bound ``v + ½ dist²`` of the module docstring and solved when popped, warm-started from
+    their parent's working set; without it (LP nodes) every child is solved at once.
+    """
     check = _Checker(inst.tree, A, beta)
     n_rows = A.shape[0]
     inf_rows = np.full(n_rows, np.inf)
 
-    def relax(mask: np.ndarray):
-        return solver.solve(np.where(mask, beta, inf_rows))
+    def relax(mask: np.ndarray, warm=None):
+        return solver.solve(np.where(mask, beta, inf_rows), warm)
 
     def cut(best: float) -> float:
-        return best - gap * abs(best)
+        return best - gap * abs(best) if best < np.inf else np.inf
 
     mask0 = np.zeros(n_rows, dtype=bool)
     mask0[inst.base_rows] = True
@@ -155,36 +200,61 @@ def _search(solver: RowSwitchedQP, inst: Problem1Instance, A: np.ndarray, beta: 
     if root.status != 1:
         return BnbOutcome("infeasible", np.zeros(d), float("nan"), solver.solves, float("nan"))
     best_u, best = None, np.inf
-    # stack entries: (bound, mask, pending disjunctions, solution)
-    stack = [(root.value, mask0, tuple(inst.tree.root), root.u)]
+    if guess is not None and metric is not None and check.n_disj:
+        seeded = _seed(check, inst.tree, mask0, guess, metric, relax, root.active)
+        if seeded is not None:
+            best, best_u = seeded.value, seeded.u
+    # stack entries: (bound, mask, pending disjunctions, solution or None, parent's working set)
+    stack = [(root.value, mask0, tuple(inst.tree.root), root, None)]
     timed_out = False
     while stack:
         if _clock() > deadline:
             timed_out = True
             break
-        bound, mask, pending, z = stack.pop()
+        bound, mask, pending, sol, warm = stack.pop()
         if bound >= cut(best):
             continue
-        disj_ok = check.satisfied(z)
+        if sol is None:
+            sol = relax(mask, warm)
+            if sol.status != 1 or sol.value >= cut(best):
+                continue
+        z, value = sol.u, sol.value
+        slack = A @ z - beta
+        disj_ok = check.satisfied_slack(slack)
         open_ = [p for p in pending if not disj_ok[p]]
         if not open_:
-            best, best_u = bound, z
+            if value < best:
+                best, best_u = value, z
             continue
-        branch = open_[0]
+        if metric is not None:
+            alt_dist, disj_dist = _distances(check, slack, metric)
+            far = disj_dist[open_]
+            order = np.argsort(-far, kind="stable")
+            if value + 0.5 * far[order[0]] ** 2 >= cut(best):
+                continue
+            branch = open_[int(order[0])]
+            other = far[order[1]] if len(open_) > 1 else 0.0
+        else:
+            branch = open_[0]
         rest = tuple(p for p in pending if p != branch)
         children = []
         for j in range(check.first[branch], check.first[branch + 1]):
+            child_pending = rest + tuple(s for s in check.alt_subs[j] if s not in rest)
             child_mask = mask.copy()
             child_mask[check.alt_rows[j]] = True
-            sol = relax(child_mask)
-            if sol.status != 1 or sol.value >= cut(best):
+            if metric is not None:
+                child_bound = value + 0.5 * max(alt_dist[j], other) ** 2
+                if child_bound < cut(best):
+                    children.append((child_bound, child_mask, child_pending, None, sol.active))
                 continue
-            child_pending = rest + tuple(s for s in check.alt_subs[j] if s not in rest)
-            ok = check.satisfied(sol.u)
+            child = relax(child_mask)
+            if child.status != 1 or child.value >= cut(best):
+                continue
+            ok = check.satisfied(child.u)
             if all(ok[p] for p in child_pending):
-                best, best_u = sol.value, sol.u
+                best, best_u = child.value, child.u
                 continue
-            children.append((sol.value, child_mask, child_pending, sol.u))
+            children.append((child.value, child_mask, child_pending, child, None))
         children.sort(key=lambda c: -c[0])
         stack.extend(children)
     if best_u is None:
@@ -195,3 +265,29 @@ def _search(solver: RowSwitchedQP, inst: Problem1Instance, A: np.ndarray, beta: 
         rel = (best - low) / max(abs(best), 1e-12)
         return BnbOutcome("time_limit", best_u, best, solver.solves, rel)
     return BnbOutcome("optimal", best_u, best, solver.solves, 0.0)
+
+
+def _seed(check: _Checker, tree: Tree, mask0: np.ndarray, guess: np.ndarray,
+          metric: np.ndarray, relax, warm) -> object | None:
+    """The QP with, for every disjunction reached from the root, the alternative closest to
+    ``guess`` (in the distance of :func:`_distances`) committed; its solution when feasible.
+
+    Every disjunction that must hold then holds through a committed alternative, so a
+    feasible answer is a feasible point of Problem 1: an incumbent."""
+    guess = np.asarray(guess, dtype=float).reshape(-1)
+    if guess.shape[0] != check.A.shape[1]:
+        return None
+    alt_dist, _ = _distances(check, check.A @ guess - check.beta, metric)
+    mask = mask0.copy()
+    todo, seen = list(tree.root), set()
+    while todo:
+        p = todo.pop()
+        if p in seen:
+            continue
+        seen.add(p)
+        lo, hi = check.first[p], check.first[p + 1]
+        j = lo + int(np.argmin(alt_dist[lo:hi]))
+        mask[check.alt_rows[j]] = True
+        todo.extend(check.alt_subs[j])
+    sol = relax(mask, None)
+    return sol if sol.status == 1 else None

@@ -18,6 +18,12 @@ PRIMAL_TOL = 1e-10
 
 INFEASIBLE = -1
 
+ACTIVE_UPPER = 1
+"""DAQP's sense flag of a constraint active at its upper bound (a warm-start working set)."""
+
+ACTIVE_LOWER = 3
+"""DAQP's sense flags of a constraint active at its lower bound (active | lower)."""
+
 
 @dataclass(frozen=True)
 class QPSolution:
@@ -27,6 +33,7 @@ class QPSolution:
     status: int
     u: np.ndarray
     value: float
+    active: np.ndarray | None = None
 
 
 class RowSwitchedQP:
@@ -35,8 +42,10 @@ class RowSwitchedQP:
 
     ``H`` ``(d, d)`` positive definite, or ``None`` for a linear program (DAQP then solves it
     by proximal-point iterations, to its tolerances); ``A`` ``(R, d)``, ``lower``/``upper``
-    ``(d,)`` finite. Every solve starts from an empty working set: in DAQP 0.11 a warm start
-    from a working set holding a row since switched off returned ``nan``.
+    ``(d,)`` finite. A solve starts from an empty working set unless it is handed the
+    working set of a solution whose rows are all still switched on (a parent node's, in the
+    branch and bound, where a child only adds rows): in DAQP 0.11 a warm start from a working
+    set holding a row since switched off returned ``nan``.
     """
 
     def __init__(self, H: np.ndarray | None, f: np.ndarray, A: np.ndarray, lower: np.ndarray,
@@ -64,8 +73,12 @@ class RowSwitchedQP:
         settings["primal_tol"] = PRIMAL_TOL
         self._model.settings = settings
 
-    def solve(self, row_upper: np.ndarray) -> QPSolution:
-        """Solve with ``A u ≤ row_upper`` (``+∞`` switches a row off); shape ``(R,)``."""
+    def solve(self, row_upper: np.ndarray, warm: np.ndarray | None = None) -> QPSolution:
+        """Solve with ``A u ≤ row_upper`` (``+∞`` switches a row off); shape ``(R,)``.
+
+        ``warm``: the ``active`` array of an earlier solution whose switched-on rows are all
+        still switched on (a parent node's): DAQP starts from that working set.
+        """
         bupper = self._bupper
         bupper[self._d:] = row_upper
         self.solves += 1
@@ -73,8 +86,17 @@ class RowSwitchedQP:
             u, value, flag, _ = self._daqp.solve(self._H, self._f, self._A, bupper, self._blower,
                                                  primal_tol=PRIMAL_TOL)
         else:
-            self._model.update(bupper=bupper, sense=self._sense)
-            u, value, flag, _ = self._model.solve()
+            self._model.update(bupper=bupper, sense=self._sense if warm is None else warm)
+            u, value, flag, info = self._model.solve()
+            if flag == 1:
+                lam = info["lam"]
+                active = np.zeros(bupper.shape[0], dtype=np.int32)
+                active[lam > 0] = ACTIVE_UPPER
+                active[lam < 0] = ACTIVE_LOWER
+                return QPSolution(1, np.array(u), float(value), active)
+            if flag != INFEASIBLE and warm is not None:  # retry from an empty working set
+                self._model.update(bupper=bupper, sense=self._sense)
+                u, value, flag, _ = self._model.solve()
         if flag == 1:
             return QPSolution(1, np.array(u), float(value))
         if flag == INFEASIBLE:
