@@ -103,6 +103,7 @@ def bench_planner(args: argparse.Namespace) -> int:
             print(f"{K:>6g} {'ratio':>6}      scip/bnb median = {ratio:.0f}x")
     if args.families:
         bench_families(args)
+        bench_warm(args)
     return 0
 
 
@@ -258,6 +259,68 @@ def bench_families(args: argparse.Namespace) -> None:
                       _family_rows("T", horizons, drone_horizon, args))
 
 
+def _loop_instances(scenario, runs: int, every: int, seed: int = 0) -> list[tuple]:
+    """Problem 1 instances met along disturbed runs that re-plan every ``every`` steps
+    (nominal inputs applied in between, uniform disturbances from ``W``'s bounding box):
+    ``(t, x, I, previous plan of the run or None)``, feasible ones only."""
+    from stmpc.planning import Planner, PlannerSettings
+    from stmpc.planning.condensed import bounding_box
+
+    planner = Planner(scenario)
+    form, system = scenario.normal_form, scenario.system
+    w_lo, w_hi = bounding_box(scenario.W)
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(runs):
+        x, indices, previous, t = scenario.x0.copy(), form.all_indices, None, 0
+        while t < scenario.horizon:
+            result = planner.plan(t, x, indices, FAMILY_K, settings=PlannerSettings(solver="bnb"))
+            if not result.feasible:
+                break
+            out.append((t, x.copy(), indices, previous))
+            previous = result
+            for k in range(min(every, scenario.horizon - t)):
+                indices = form.update(indices, x, t)
+                x = system.step(x, result.inputs[k], rng.uniform(w_lo, w_hi))
+                t += 1
+    return out
+
+
+def bench_warm(args: argparse.Namespace) -> None:
+    """Cold against warm-started (previous plan shifted) solves of in-loop instances."""
+    from stmpc.planning import Planner, PlannerSettings
+
+    cases = [("drone", lambda: drone_horizon(20)), ("planar N=4", lambda: planar_subtasks(4))]
+    if not args.quick:
+        cases.append(("planar N=6", lambda: planar_subtasks(6)))
+    print(f"\nwarm starts in the loop (re-plan every {args.every} steps, "
+          f"{args.loop_runs} disturbed runs, K = {FAMILY_K}); ms per solve")
+    header = (f"{'case':>12} {'n':>4} {'cold med':>9} {'warm med':>9} {'warm/cold':>9} "
+              f"{'cold sum':>9} {'warm sum':>9} {'nodes c/w':>11} {'same cost':>9}")
+    print(header)
+    print("-" * len(header))
+    settings = PlannerSettings(solver="bnb")
+    for name, make in cases:
+        scenario = make()
+        instances = _loop_instances(scenario, args.loop_runs, args.every)
+        planner = Planner(scenario)
+        cold, warm, nodes_c, nodes_w, same = [], [], 0, 0, True
+        for t, x, indices, previous in instances:
+            planner.plan(t, x, indices, FAMILY_K, settings=settings)  # rows cached
+            a = [planner.plan(t, x, indices, FAMILY_K, settings=settings) for _ in range(3)]
+            b = [planner.plan(t, x, indices, FAMILY_K, settings=settings, warm_start=previous)
+                 for _ in range(3)]
+            cold.append(min(r.solve_time for r in a))
+            warm.append(min(r.solve_time for r in b))
+            nodes_c += a[0].nodes
+            nodes_w += b[0].nodes
+            same &= abs(a[0].cost - b[0].cost) <= 1e-9 * max(1.0, abs(a[0].cost))
+        c, w = np.median(cold) * 1e3, np.median(warm) * 1e3
+        print(f"{name:>12} {len(cold):>4d} {c:>9.3f} {w:>9.3f} {w / c:>9.2f} "
+              f"{sum(cold) * 1e3:>9.1f} {sum(warm) * 1e3:>9.1f} {nodes_c:>5d}/{nodes_w:<5d} "
+              f"{str(same):>9}")
+
+
 def _closed_loop_figures(path: Path, args: argparse.Namespace) -> dict[str, dict[str, float]]:
     """Timings (s lists turned into ms statistics) of one scenario; see the module docstring."""
     import time
@@ -364,6 +427,10 @@ def build_parser() -> argparse.ArgumentParser:
                         help="SCIP time limit per family instance, 0 skips SCIP (planner)")
     parser.add_argument("--no-families", dest="families", action="store_false",
                         help="only the drone table (planner section)")
+    parser.add_argument("--every", type=int, default=2,
+                        help="steps between re-plans in the warm-start runs (planner)")
+    parser.add_argument("--loop-runs", type=int, default=3,
+                        help="disturbed runs per case for the warm-start figure (planner)")
     parser.add_argument("--quick", action="store_true",
                         help="small family members only (N <= 4, T <= 40), 3 repeats")
     parser.add_argument("--scenarios", type=Path, nargs="+",

@@ -104,3 +104,32 @@ def test_scip_prints_nothing_unless_verbose(drone_scenario, capfd):
          settings=PlannerSettings(solver="scip"))
     out, err = capfd.readouterr()
     assert out == "" and err == ""
+
+
+def test_warm_start_from_the_previous_plan_keeps_the_optimum(drone_scenario):
+    from stmpc.planning.planner import shifted_guess
+
+    sc = drone_scenario
+    indices = sc.normal_form.all_indices
+    first = plan(sc, 0, sc.x0, indices, 0.15)
+    x2 = first.states[2] + np.array([0.03, -0.02])
+    cold = plan(sc, 2, x2, indices, 0.15)
+    warm = plan(sc, 2, x2, indices, 0.15, warm_start=first)
+    assert cold.status == warm.status == "optimal"
+    assert rel_close(warm.cost, cold.cost, abs_=1e-10)
+    assert_plan_invariants(sc, 2, x2, indices, 0.15, warm)
+    assert shifted_guess(first, sc.horizon - 2).shape == ((sc.horizon - 2) * sc.system.m,)
+    assert shifted_guess(cold, sc.horizon) is None  # shorter than the new horizon
+
+
+@pytest.mark.parametrize("guess_kind", ["far", "zeros", "wrong_length"])
+def test_any_guess_leaves_the_optimum_unchanged(drone_scenario, guess_kind):
+    sc = drone_scenario
+    inst = drone_instance(sc, 0.15)
+    H = planner_for(sc).hessian(0)
+    exact = bnb.solve_bnb(inst, H)
+    d = inst.n_vars
+    guess = {"far": np.full(d, 2.5), "zeros": np.zeros(d), "wrong_length": np.zeros(d + 1)}
+    seeded = bnb.solve_bnb(inst, H, guess=guess[guess_kind])
+    assert seeded.status == "optimal"
+    assert rel_close(seeded.value, exact.value, abs_=1e-12)

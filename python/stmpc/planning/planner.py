@@ -95,7 +95,8 @@ class Planner:
     # ----------------------------------------------------------------- solve
     def plan(self, t: int, x: np.ndarray, indices: frozenset[int], K: float, *,
              first_input_choices: FirstInputChoices = (),
-             settings: PlannerSettings | None = None) -> PlanResult:
+             settings: PlannerSettings | None = None,
+             warm_start: PlanResult | None = None) -> PlanResult:
         """Solve Problem 1 at ``(t, x, I, K)``; see :func:`plan`."""
         start = time.perf_counter()
         settings = settings or PlannerSettings()
@@ -108,7 +109,8 @@ class Planner:
         compiled = self.rows(t, indices)
         inst = instantiate(compiled, x, K, first_input_choices)
         try:
-            status, u, nodes, gap, note = self._solve(inst, solver, settings, deadline)
+            status, u, nodes, gap, note = self._solve(inst, solver, settings, deadline,
+                                                      shifted_guess(warm_start, inst.steps))
         except SolverError as exc:
             status, u, nodes, gap, note = "error", None, 0, float("nan"), str(exc)
         notes.append(note)
@@ -150,14 +152,16 @@ class Planner:
         return "bnb"
 
     def _solve(self, inst: Problem1Instance, solver: str, settings: PlannerSettings,
-               deadline: float) -> tuple[str, np.ndarray | None, int, float, str]:
+               deadline: float, guess: np.ndarray | None = None
+               ) -> tuple[str, np.ndarray | None, int, float, str]:
         """``(status, u, nodes, gap, message)`` of the main solve."""
         if inst.tree.false_reason:
             return "infeasible", None, 0, float("nan"), inst.tree.false_reason
         if inst.steps == 0:
             return "optimal", np.zeros(0), 0, 0.0, ""
         if solver == "bnb":
-            out = solve_bnb(inst, self.hessian(inst.t), gap=settings.gap, deadline=deadline)
+            out = solve_bnb(inst, self.hessian(inst.t), gap=settings.gap, deadline=deadline,
+                            guess=guess)
             status, u, nodes, gap, message = out.status, out.u, out.nodes, out.gap, ""
         else:
             from stmpc.planning.scip_adapter import solve_scip
@@ -258,9 +262,19 @@ def planner_for(scenario: Scenario) -> Planner:
     return planner
 
 
+def shifted_guess(previous: PlanResult | None, steps: int) -> np.ndarray | None:
+    """The last ``steps`` inputs of an earlier plan of the same run, flat (``None`` when
+    there is none, it is shorter or not finite): the previous plan shifted to ``t``."""
+    if previous is None or previous.inputs.shape[0] < steps or steps == 0:
+        return None
+    tail = np.asarray(previous.inputs[previous.inputs.shape[0] - steps:], dtype=float)
+    return tail.reshape(-1) if np.all(np.isfinite(tail)) else None
+
+
 def plan(scenario: Scenario, t: int, x: np.ndarray, indices: frozenset[int], K: float, *,
          first_input_choices: Sequence[Sequence[tuple[np.ndarray, np.ndarray]]] = (),
-         settings: PlannerSettings | None = None) -> PlanResult:
+         settings: PlannerSettings | None = None,
+         warm_start: PlanResult | None = None) -> PlanResult:
     """Solve Problem 1 at instant ``t`` from the observed state ``x`` (shape ``(n,)``) for
     the remaining set ``indices`` and threshold ``K ≥ 0`` (paper §III, DESIGN.md §2, §3.6).
 
@@ -268,7 +282,9 @@ def plan(scenario: Scenario, t: int, x: np.ndarray, indices: frozenset[int], K: 
     one disjunction per entry, ``G_j`` of shape ``(q_j, m)`` (DESIGN.md §3.7). Never raises
     for an infeasible problem or a solver failure (see :class:`PlanResult` ``status``); raises
     :class:`ValueError` for arguments outside the problem (``t`` outside ``[0, T]``, a wrong
-    shape, an unknown index, a negative ``K``).
+    shape, an unknown index, a negative ``K``). ``warm_start``: an earlier plan of the same
+    run (same horizon); its inputs from ``t`` on seed the branch and bound's incumbent
+    (:func:`~stmpc.planning.bnb.solve_bnb` ``guess``); the optimum does not depend on it.
     """
     return planner_for(scenario).plan(t, x, indices, K, first_input_choices=first_input_choices,
-                                      settings=settings)
+                                      settings=settings, warm_start=warm_start)
