@@ -257,6 +257,14 @@ def bench_families(args: argparse.Namespace) -> None:
     if horizons:
         _print_family(f"horizon family (drone, bounds and T scaled, K = {FAMILY_K})", "T",
                       _family_rows("T", horizons, drone_horizon, args))
+    l1_sub = [n for n in args.l1_subtasks if not args.quick or n <= 2]
+    l1_hor = [T for T in args.l1_horizons if not args.quick or T <= 20]
+    if l1_sub:
+        _print_family("L1 cost, sub-task family (LP branch and bound vs SCIP's MILP)", "N",
+                      _family_rows("L1 N", l1_sub, planar_subtasks, args, cost="l1"))
+    if l1_hor:
+        _print_family("L1 cost, horizon family (LP branch and bound vs SCIP's MILP)", "T",
+                      _family_rows("L1 T", l1_hor, drone_horizon, args, cost="l1"))
 
 
 def _loop_instances(scenario, runs: int, every: int, seed: int = 0) -> list[tuple]:
@@ -427,6 +435,10 @@ def build_parser() -> argparse.ArgumentParser:
                         help="SCIP time limit per family instance, 0 skips SCIP (planner)")
     parser.add_argument("--no-families", dest="families", action="store_false",
                         help="only the drone table (planner section)")
+    parser.add_argument("--l1-subtasks", type=int, nargs="*", default=[1, 2, 3, 4],
+                        help="sub-task family sizes with the L1 cost (planner section)")
+    parser.add_argument("--l1-horizons", type=int, nargs="*", default=[20, 40, 80],
+                        help="horizon family sizes with the L1 cost (planner section)")
     parser.add_argument("--every", type=int, default=2,
                         help="steps between re-plans in the warm-start runs (planner)")
     parser.add_argument("--loop-runs", type=int, default=3,

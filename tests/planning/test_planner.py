@@ -153,16 +153,16 @@ def test_unreachable_first_input_choice_is_infeasible_and_ignored_by_max_robustn
     assert abs(result.max_robustness - 1.0) <= 1e-6
 
 
-def test_l1_cost_goes_through_scip_and_matches_brute_force(drone_scenario):
+def test_l1_cost_goes_through_the_lp_bnb_and_matches_scip_and_brute_force(drone_scenario):
     sc = replace(drone_scenario, cost=L1InputCost())
     K = 0.15
     result = plan(sc, 0, sc.x0, all_of(sc), K)
-    assert result.solver == "scip" and result.status == "optimal"
+    assert result.solver == "bnb" and result.status == "optimal"
     oracle = brute_force(sc, 0, sc.x0, all_of(sc), K, with_margin=False)
     assert rel_close(result.cost, oracle.cost)
     assert_plan_invariants(sc, 0, sc.x0, all_of(sc), K, result)
-    forced = plan(sc, 0, sc.x0, all_of(sc), K, settings=BNB)
-    assert forced.solver == "scip" and "bnb needs a quadratic cost" in forced.message
+    scip = plan(sc, 0, sc.x0, all_of(sc), K, settings=PlannerSettings(solver="scip"))
+    assert scip.solver == "scip" and rel_close(scip.cost, oracle.cost)
 
 
 def test_scip_time_limit_gives_incumbent_or_no_solution(drone_scenario):

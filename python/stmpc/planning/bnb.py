@@ -30,6 +30,7 @@ incumbent at a time limit and shares its code with the exact max-margin search.
 from __future__ import annotations
 
 import time
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -118,9 +119,42 @@ def solve_bnb(inst: Problem1Instance, H: np.ndarray, *, gap: float = 1e-9,
     that one QP solved (see :func:`_seed`); the answer is exact with or without it.
     """
     d = inst.n_vars
-    qp = RowSwitchedQP(H, np.zeros(d), inst.A, inst.u_lower, inst.u_upper)
-    metric = row_metric(np.asarray(H, dtype=float), inst.A, inst.m)
+    H = np.asarray(H, dtype=float)
+    qp, metric = _workspace(inst, H)
     return _search(qp, inst, inst.A, inst.beta, d, gap, deadline, metric, guess)
+
+
+_WORKSPACES: dict[int, tuple] = {}  # id(A) -> (weakref to A, entry); dropped with A
+
+
+def cached(store: dict[int, tuple], key: np.ndarray) -> object | None:
+    """The entry :func:`remember` stored for the array ``key`` (``None`` if none)."""
+    item = store.get(id(key))
+    return item[1] if item is not None and item[0]() is key else None
+
+
+def remember(store: dict[int, tuple], key: np.ndarray, entry: object) -> None:
+    """Store ``entry`` for the array ``key`` until ``key`` is garbage-collected."""
+    if id(key) not in store:
+        weakref.finalize(key, store.pop, id(key), None)
+    store[id(key)] = (weakref.ref(key), entry)
+
+
+def _workspace(inst: Problem1Instance, H: np.ndarray) -> tuple[RowSwitchedQP, np.ndarray]:
+    """The DAQP workspace and the row metric of ``(inst.A, H, box)``, kept while ``inst.A``
+    lives (the planner's cached rows at ``(t, I)``): on the drone at T = 160 the setup alone
+    takes ~11 ms, a fifth of the search."""
+    entry = cached(_WORKSPACES, inst.A)
+    if entry is not None:
+        H0, lo, hi, qp, metric = entry
+        if (H0.shape == H.shape and np.array_equal(H0, H) and np.array_equal(lo, inst.u_lower)
+                and np.array_equal(hi, inst.u_upper)):
+            qp.solves = 0
+            return qp, metric
+    qp = RowSwitchedQP(H, np.zeros(inst.n_vars), inst.A, inst.u_lower, inst.u_upper)
+    metric = row_metric(H, inst.A, inst.m)
+    remember(_WORKSPACES, inst.A, (H.copy(), inst.u_lower.copy(), inst.u_upper.copy(), qp, metric))
+    return qp, metric
 
 
 def row_metric(H: np.ndarray, A: np.ndarray, m: int) -> np.ndarray:
@@ -177,13 +211,15 @@ def _distances(check: _Checker, slack: np.ndarray, metric: np.ndarray
 
 def _search(solver: RowSwitchedQP, inst: Problem1Instance, A: np.ndarray, beta: np.ndarray,
             d: int, gap: float, deadline: float, metric: np.ndarray | None,
-            guess: np.ndarray | None) -> BnbOutcome:
+            guess: np.ndarray | None, bounds: bool = True) -> BnbOutcome:
     """Depth-first branch and bound of the module docstring over rows ``A z ≤ beta``.
 
-    With ``metric`` (QP nodes, ``H`` positive definite) children are pushed unsolved with the
-    bound ``v + ½ dist²`` of the module docstring and solved when popped, warm-started from
-    their parent's working set; without it (LP nodes) every child is solved at once.
+    With ``metric`` and ``bounds`` (QP nodes, ``H`` positive definite) children are pushed
+    unsolved with the bound ``v + ½ dist²`` of the module docstring and solved when popped,
+    warm-started from their parent's working set; otherwise (LP nodes) every child is solved
+    at once, and ``metric`` (if any) only chooses the disjunction to branch on.
     """
+    lazy = metric is not None and bounds
     check = _Checker(inst.tree, A, beta)
     n_rows = A.shape[0]
     inf_rows = np.full(n_rows, np.inf)
@@ -200,7 +236,7 @@ def _search(solver: RowSwitchedQP, inst: Problem1Instance, A: np.ndarray, beta: 
     if root.status != 1:
         return BnbOutcome("infeasible", np.zeros(d), float("nan"), solver.solves, float("nan"))
     best_u, best = None, np.inf
-    if guess is not None and metric is not None and check.n_disj:
+    if guess is not None and lazy and check.n_disj:
         seeded = _seed(check, inst.tree, mask0, guess, metric, relax, root.active)
         if seeded is not None:
             best, best_u = seeded.value, seeded.u
@@ -230,7 +266,7 @@ def _search(solver: RowSwitchedQP, inst: Problem1Instance, A: np.ndarray, beta: 
             alt_dist, disj_dist = _distances(check, slack, metric)
             far = disj_dist[open_]
             order = np.argsort(-far, kind="stable")
-            if value + 0.5 * far[order[0]] ** 2 >= cut(best):
+            if lazy and value + 0.5 * far[order[0]] ** 2 >= cut(best):
                 continue
             branch = open_[int(order[0])]
             other = far[order[1]] if len(open_) > 1 else 0.0
@@ -242,7 +278,7 @@ def _search(solver: RowSwitchedQP, inst: Problem1Instance, A: np.ndarray, beta: 
             child_pending = rest + tuple(s for s in check.alt_subs[j] if s not in rest)
             child_mask = mask.copy()
             child_mask[check.alt_rows[j]] = True
-            if metric is not None:
+            if lazy:
                 child_bound = value + 0.5 * max(alt_dist[j], other) ** 2
                 if child_bound < cut(best):
                     children.append((child_bound, child_mask, child_pending, None, sol.active))

@@ -34,7 +34,7 @@ import numpy as np
 from stmpc.errors import SolverError
 from stmpc.planning.bnb import maximise_margin_bnb, solve_bnb
 from stmpc.planning.condensed import CondensedDynamics, condense
-from stmpc.planning.cost import QuadraticInputCost
+from stmpc.planning.cost import L1InputCost
 from stmpc.planning.encoding import encode_formula
 from stmpc.planning.instance import (
     MARGIN_CAP,
@@ -44,6 +44,7 @@ from stmpc.planning.instance import (
     compile_rows,
     instantiate,
 )
+from stmpc.planning.l1_bnb import solve_l1_bnb
 from stmpc.planning.result import PlannerSettings, PlanResult
 from stmpc.semantics.robustness import remaining_robustness, remaining_robustness_offset
 
@@ -104,8 +105,6 @@ class Planner:
         deadline = start + settings.time_limit
         solver = self._solver_name(settings)
         notes = []
-        if settings.solver == "bnb" and solver == "scip":
-            notes.append("bnb needs a quadratic cost; solved with scip")
         compiled = self.rows(t, indices)
         inst = instantiate(compiled, x, K, first_input_choices)
         try:
@@ -146,8 +145,7 @@ class Planner:
         return int(t), x, indices, float(K)
 
     def _solver_name(self, settings: PlannerSettings) -> str:
-        quadratic = isinstance(self.scenario.cost, QuadraticInputCost)
-        if settings.solver == "scip" or not quadratic:
+        if settings.solver == "scip":
             return "scip"
         return "bnb"
 
@@ -159,7 +157,11 @@ class Planner:
             return "infeasible", None, 0, float("nan"), inst.tree.false_reason
         if inst.steps == 0:
             return "optimal", np.zeros(0), 0, 0.0, ""
-        if solver == "bnb":
+        if solver == "bnb" and isinstance(self.scenario.cost, L1InputCost):
+            out = solve_l1_bnb(inst, self.scenario.cost.weight(inst.m), gap=settings.gap,
+                               deadline=deadline)
+            status, u, nodes, gap, message = out.status, out.u, out.nodes, out.gap, ""
+        elif solver == "bnb":
             out = solve_bnb(inst, self.hessian(inst.t), gap=settings.gap, deadline=deadline,
                             guess=guess)
             status, u, nodes, gap, message = out.status, out.u, out.nodes, out.gap, ""

@@ -14,10 +14,10 @@ PlanStatus = Literal["optimal", "time_limit", "infeasible", "no_solution", "erro
 class PlannerSettings:
     """How Problem 1 is solved.
 
-    ``solver``: ``"bnb"`` (the exact branch and bound of :mod:`stmpc.planning.bnb`, needs a
-    quadratic cost), ``"scip"`` (the big-M MIQP of :mod:`stmpc.planning.scip_adapter`, any
-    cost) or ``"auto"`` (bnb for a :class:`~stmpc.planning.cost.QuadraticInputCost`, scip
-    otherwise). ``time_limit``: seconds for the whole call. ``gap``: relative optimality gap
+    ``solver``: ``"bnb"`` (the exact branch and bound of :mod:`stmpc.planning.bnb`, QP
+    nodes, for a quadratic cost; :mod:`stmpc.planning.l1_bnb`, LP nodes, for an L1 cost),
+    ``"scip"`` (the big-M MIQP/MILP of :mod:`stmpc.planning.scip_adapter`) or ``"auto"``
+    (bnb). ``time_limit``: seconds for the whole call. ``gap``: relative optimality gap
     at which the search stops (a node is pruned when its bound is within ``gap`` of the
     incumbent). ``verbose``: let the solver print its log (SCIP only).
     """
