@@ -179,7 +179,8 @@ def _add_plan_parser(subparsers: Any) -> None:
         "examples:\n"
         "  stmpc plan scenarios/drone.toml\n"
         "  stmpc plan scenarios/drone.toml --K 0.3 --solver scip\n"
-        "  stmpc plan scenarios/planar.toml --json > plan.json\n\n"
+        "  stmpc plan scenarios/planar.toml --json > plan.json\n"
+        "  stmpc plan scenarios/drone.toml --write-model problem1.mps\n\n"
         "exit codes: 0 solved, 1 infeasible (the largest reachable robustness is printed),\n"
         "2 usage or scenario error",
     )
@@ -190,10 +191,13 @@ def _add_plan_parser(subparsers: Any) -> None:
                         help="instant to plan at, 0 <= t < T (default 0)")
     parser.add_argument("--solver", choices=("auto", "bnb", "scip"), default=None,
                         help="auto (default from the scenario), bnb (structured branch and "
-                             "bound, quadratic costs) or scip (mixed-integer program)")
+                             "bound, quadratic or L1 costs) or scip (mixed-integer program)")
     parser.add_argument("--time-limit", type=argtypes.positive, default=None, metavar="S",
                         help="solver time limit in seconds (default: controller.time_limit)")
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
+    parser.add_argument("--write-model", type=Path, default=None, metavar="FILE",
+                        help="also write Problem 1 as the big-M MIQP/MILP SCIP solves, to "
+                             "FILE.lp, FILE.mps or FILE.cip (for any other solver)")
     parser.set_defaults(handler=_cmd_plan)
 
 
@@ -216,12 +220,28 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         time_limit=scenario.controller.time_limit if args.time_limit is None else args.time_limit,
         gap=scenario.controller.gap,
     )
+    if args.write_model is not None:
+        _write_model(scenario, t, indices, K, args.write_model)
     result = plan(scenario, t, scenario.x0, indices, K, settings=settings)
     if args.json:
         print(json.dumps(plan_record(scenario, result, t, K, indices), indent=2))
     else:
         print(format_plan(scenario, result, t, K, indices, str(args.scenario)))
     return EXIT_OK if result.feasible else EXIT_INFEASIBLE
+
+
+def _write_model(scenario: Any, t: int, indices: frozenset[int], K: float, path: Path) -> None:
+    """``stmpc plan --write-model``: the model of Problem 1 at ``(t, x0, I, K)`` to ``path``."""
+    from stmpc.planning import planner_for
+    from stmpc.planning.instance import instantiate
+    from stmpc.planning.scip_adapter import write_model
+
+    inst = instantiate(planner_for(scenario).rows(t, indices), scenario.x0, K)
+    try:
+        write_model(inst, scenario.cost, path)
+    except (ValueError, OSError) as exc:
+        raise StmpcError(f"--write-model: {exc}") from None
+    print(f"model written to {path}", file=sys.stderr)
 
 
 def plan_record(scenario: Any, result: Any, t: int, K: float, indices: frozenset[int]

@@ -20,6 +20,7 @@ From a :class:`~stmpc.planning.instance.Problem1Instance` (DESIGN.md §2, §4):
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -29,6 +30,14 @@ from stmpc.planning.instance import Problem1Instance
 
 COEF_TOL = 1e-14
 """Coefficients smaller than this (in absolute value) are dropped from a row."""
+
+MIN_GAP = 1e-6
+"""The smallest relative gap handed to SCIP (``limits/gap``): with 1e-9 the horizon family's
+drone MIQP ran into the 60 s limit from T = 40 on, with 1e-6 it finished in 12 s at the same
+optimum (``scripts/bench.py --section planner``). A smaller requested gap is raised to it."""
+
+WRITE_FORMATS = (".lp", ".mps", ".cip")
+"""File extensions :func:`write_model` accepts (SCIP picks the format from the extension)."""
 
 FEASTOL = 1e-8
 """SCIP's feasibility tolerance (its default 1e-6 lets rows be violated by that much; 1e-9
@@ -50,9 +59,10 @@ class ScipOutcome:
 
 
 def solve_scip(inst: Problem1Instance, cost: Cost | None, *, time_limit: float = 60.0,
-               gap: float = 1e-9, verbose: bool = False) -> ScipOutcome:
+               gap: float = MIN_GAP, verbose: bool = False) -> ScipOutcome:
     """Solve ``inst`` with SCIP: minimise ``cost`` (fixed margin) or, when ``cost`` is
-    ``None``, maximise the margin (``inst.margin`` must then be ``None``).
+    ``None``, maximise the margin (``inst.margin`` must then be ``None``). The relative gap
+    is ``max(gap, MIN_GAP)``.
 
     Raises :class:`~stmpc.errors.SolverError` on anything SCIP reports that is not an answer.
     """
@@ -71,15 +81,44 @@ def _linexpr(coeffs: np.ndarray, variables: list) -> object:
     return quicksum(float(coeffs[i]) * variables[i] for i in idx)
 
 
+def write_model(inst: Problem1Instance, cost: Cost | None, path: str | Path) -> Path:
+    """Write the MIQP (MILP for an L1 cost or ``cost=None``) of ``inst`` that :func:`solve_scip`
+    solves to ``path`` (``.lp``, ``.mps`` or ``.cip``), for any other solver. The cost is the
+    epigraph form of the module docstring. Raises :class:`ValueError` for another extension.
+    """
+    path = Path(path)
+    if path.suffix.lower() not in WRITE_FORMATS:
+        raise ValueError(f"cannot write a model to {path.name!r}: the extension must be one "
+                         f"of {', '.join(WRITE_FORMATS)}")
+    if not path.parent.is_dir():
+        raise ValueError(f"cannot write a model to {str(path)!r}: no folder {str(path.parent)!r}")
+    built = _build(inst, cost, 60.0, MIN_GAP, False)
+    if isinstance(built, ScipOutcome):
+        raise ValueError(f"Problem 1 has no model to write: {built.message}")
+    model, _, _ = built
+    model.writeProblem(str(path), trans=False, genericnames=False, verbose=False)
+    return path
+
+
 def _solve(inst: Problem1Instance, cost: Cost | None, time_limit: float, gap: float,
            verbose: bool) -> ScipOutcome:
+    built = _build(inst, cost, time_limit, gap, verbose)
+    if isinstance(built, ScipOutcome):
+        return built
+    model, u, d = built
+    return _optimise(model, u, d)
+
+
+def _build(inst: Problem1Instance, cost: Cost | None, time_limit: float, gap: float,
+           verbose: bool) -> tuple | ScipOutcome:
+    """``(model, input variables, N·m)``, or the outcome when a constant row is violated."""
     from pyscipopt import Model, quicksum
 
     model = Model("problem1")
     if not verbose:
         model.hideOutput()
     model.setParam("limits/time", float(time_limit))
-    model.setParam("limits/gap", float(gap))
+    model.setParam("limits/gap", max(float(gap), MIN_GAP))
     model.setParam("numerics/feastol", FEASTOL)
     d = inst.n_vars
     u = [model.addVar(f"u{i}", lb=float(inst.u_lower[i]), ub=float(inst.u_upper[i]))
@@ -163,6 +202,11 @@ def _solve(inst: Problem1Instance, cost: Cost | None, time_limit: float, gap: fl
         model.setObjective(quicksum(float(w[i]) * a[i] for i in range(d)), sense="minimize")
     else:
         raise ValueError(f"unsupported cost {type(cost).__name__}")
+    return model, u, d
+
+
+def _optimise(model, u: list, d: int) -> ScipOutcome:
+    """Run SCIP on a built model and read the answer."""
     model.optimize()
     status = model.getStatus()
     nodes = int(model.getNTotalNodes())
