@@ -6,7 +6,7 @@ import numpy as np
 
 from stmpc.experiments.scenario import Scenario
 from stmpc.geometry.polytope import HPolytope
-from stmpc.planning.cost import QuadraticInputCost
+from stmpc.planning.cost import Cost, QuadraticInputCost
 from stmpc.spec.ast import (
     TRUE,
     Always,
@@ -47,8 +47,10 @@ def _formula(rng: np.random.Generator, x0: np.ndarray, offset: tuple[float, floa
     return And((p, Or((q, _predicate(rng, x0, offset)))))
 
 
-def random_scenario(rng: np.random.Generator) -> Scenario:
-    """A random 1–3-state linear system with a 2–4-part task over a horizon of 4–7."""
+def random_scenario(rng: np.random.Generator, max_parts: int = 4,
+                    cost: Cost | None = None) -> Scenario:
+    """A random 1–3-state linear system with a 2–``max_parts``-part task over a horizon of
+    4–7, with ``cost`` (default ``Σ‖u_k‖²``)."""
     n = int(rng.integers(1, 4))
     m = int(rng.integers(1, min(n, 2) + 1))
     A = np.eye(n) + 0.25 * rng.normal(size=(n, n))
@@ -65,7 +67,7 @@ def random_scenario(rng: np.random.Generator) -> Scenario:
     x0 = rng.uniform(-1, 1, size=n)
     T = int(rng.integers(4, 8))
     parts = []
-    for _ in range(int(rng.integers(2, 5))):
+    for _ in range(int(rng.integers(2, max_parts + 1))):
         a = int(rng.integers(0, T))
         b = int(min(T, a + rng.integers(0, 5)))
         boolean = rng.random() < 0.35
@@ -84,4 +86,4 @@ def random_scenario(rng: np.random.Generator) -> Scenario:
     system = LinearSystem(A, B, tuple(f"x{i}" for i in range(n)), tuple(f"u{i}" for i in range(m)))
     return Scenario(name="random", system=system, X=X, U=U,
                     W=HPolytope.box(-0.01 * np.ones(n), 0.01 * np.ones(n)), x0=x0, horizon=T,
-                    task=Task(tuple(parts)), cost=QuadraticInputCost())
+                    task=Task(tuple(parts)), cost=cost or QuadraticInputCost())
