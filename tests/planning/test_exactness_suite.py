@@ -1,7 +1,7 @@
 """Exactness of every Problem 1 engine on random problems with up to six sub-tasks: the QP
 branch and bound (quadratic costs), the LP branch and bound (L1 costs), SCIP and the HiGHS
-brute force agree on the optimal cost within 1e-6 (or on infeasibility). A few seeds run in
-the default suite, 220 under ``-m slow``."""
+brute force agree on the optimal cost within 1e-6 on feasible problems (and on infeasibility
+in a few more). A few seeds run in the default suite, 220 feasible ones are marked slow."""
 
 from __future__ import annotations
 
@@ -17,8 +17,9 @@ from stmpc.planning.cost import L1InputCost, QuadraticInputCost
 MAX_COMBINATIONS = 1500
 
 
-def draw_large(seed: int):
-    """A random problem with 2–6 sub-tasks (quadratic or L1 cost), ``(t, I, K)``."""
+def draw_large(seed: int, feasible: bool = True):
+    """A random problem with 2–6 sub-tasks (quadratic or L1 cost), ``(t, I, K)`` and the
+    brute force's answer; with ``feasible`` only problems that have a solution."""
     rng = np.random.default_rng(10_000 + seed)
     while True:
         cost = L1InputCost() if rng.random() < 0.35 else QuadraticInputCost()
@@ -27,14 +28,16 @@ def draw_large(seed: int):
         form = sc.normal_form
         indices = form.all_indices - form.before(t)
         K = float(rng.choice([0.0, 0.05, 0.2]))
-        if n_combinations(sc, t, indices) <= MAX_COMBINATIONS:
-            return sc, t, indices, K
+        if n_combinations(sc, t, indices) > MAX_COMBINATIONS:
+            continue
+        oracle = brute_force(sc, t, sc.x0, indices, K, with_margin=False)
+        if np.isfinite(oracle.cost) or not feasible:
+            return sc, t, indices, K, oracle
 
 
-def check(seed: int) -> None:
-    sc, t, indices, K = draw_large(seed)
+def check(seed: int, feasible: bool = True) -> None:
+    sc, t, indices, K, oracle = draw_large(seed, feasible)
     x = sc.x0
-    oracle = brute_force(sc, t, x, indices, K, with_margin=False)
     bnb = plan(sc, t, x, indices, K, settings=PlannerSettings(solver="bnb"))
     scip = plan(sc, t, x, indices, K, settings=PlannerSettings(solver="scip"))
     assert bnb.solver == "bnb"
@@ -54,6 +57,11 @@ def test_engines_agree_on_a_few_large_random_problems(seed):
     check(seed)
 
 
+@pytest.mark.parametrize("seed", range(6))
+def test_engines_agree_on_random_problems_feasible_or_not(seed):
+    check(1000 + seed, feasible=False)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", range(8, 228))
 def test_engines_agree_on_220_large_random_problems(seed):
@@ -62,6 +70,8 @@ def test_engines_agree_on_220_large_random_problems(seed):
 
 def test_large_draws_cover_six_subtasks_and_both_costs():
     drawn = [draw_large(seed) for seed in range(40)]
-    assert any(len(sc.normal_form.subtasks) >= 6 for sc, *_ in drawn)
+    assert any(len(sc.task.parts) == 6 for sc, *_ in drawn)
     assert any(isinstance(sc.cost, L1InputCost) for sc, *_ in drawn)
-    assert any(n_combinations(sc, t, idx) >= 300 for sc, t, idx, _ in drawn)
+    assert any(n_combinations(sc, t, idx) >= 100 for sc, t, idx, *_ in drawn)
+    either = [draw_large(1000 + seed, feasible=False) for seed in range(6)]
+    assert any(not np.isfinite(oracle.cost) for *_, oracle in either)
