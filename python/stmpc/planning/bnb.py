@@ -8,11 +8,36 @@ instant of every U', the disjuncts of ∨/¬ inside state formulae and the first
 
 which drops the undecided disjunctions and so bounds every completion from below. At a node
 whose optimum ``u*`` already satisfies every pending disjunction (to ``SAT_TOL``), ``u*`` is
-optimal for the whole subtree: it becomes the incumbent. Otherwise the first pending
-disjunction ``u*`` violates is branched on; every child QP is solved at once (an infeasible
-child is dropped), and the children are explored depth first, cheapest bound first. A node
-is pruned when its bound is ``≥ incumbent·(1 − gap)``. The result is the global optimum to
-the QP tolerance (``gap = 0`` up to ``1e-9`` relative by default).
+optimal for the whole subtree: it becomes the incumbent. A node is pruned when its bound is
+``≥ incumbent·(1 − gap)``. The result is the global optimum to the QP tolerance (``gap = 0``
+up to ``1e-9`` relative by default).
+
+Bounds without QPs (DESIGN.md §2; ``docs/DESIGN.md``, planner). ``J = ½ uᵀHu`` is strongly
+convex and ``u*`` minimises it over the node's feasible set ``F``, so every ``u ∈ F`` has
+``J(u) ≥ J(u*) + ½ ‖u − u*‖²_H``. The ``H``-distance from ``u*`` to the half-space
+``a·u ≤ b`` is ``(a·u* − b)₊ / √(a H⁻¹ aᵀ)`` (:func:`row_metric`); to an alternative it is
+at least the largest such row distance, to a disjunction at least the smallest over its
+alternatives. Hence
+
+* node bound ``J(u*) + ½ max_D dist(u*, D)²`` over the open disjunctions ``D``;
+* child bound (alternative ``j`` of the branched ``D``) ``J(u*) + ½ max(dist(u*, j),
+  dist(u*, D'))²`` with ``D'`` the farthest other open disjunction.
+
+The search branches on the open disjunction farthest from ``u*`` (the analogue of the most
+fractional variable), pushes the children unsolved with their child bounds, cheapest popped
+first (depth first), and solves a child only when it is popped and its bound still beats the
+incumbent, warm-started from its parent's DAQP working set (a child only adds rows, so that
+working set stays valid). An optional ``guess`` (the previous plan shifted) seeds the
+incumbent by one QP (:func:`_seed`).
+
+Measured (``scripts/bench.py --section planner``, against the search before: first open
+disjunction, every child QP solved at once from an empty working set): planar N = 6 1961 →
+556 QPs, N = 8 5591 → 1520, the drone at T = 160 453 → 215, at T = 20 16 → 11. Tried and
+dropped: probing every alternative at the root (one QP each, as bounds for all nodes: more
+QPs than it saves: 80 % of the planar family's infeasible nodes are infeasible only in
+combination), and learning conflicting pairs of alternatives from DAQP's multipliers at
+infeasible nodes (verified by one QP each: the multipliers name 3–6 alternatives, rarely a
+pair, and a learnt pair was never met again).
 
 The same search with LP nodes (``max ρ`` over ``(u, ρ)``) gives the largest feasible margin
 exactly (:func:`maximise_margin_bnb`, DESIGN.md §3.3).

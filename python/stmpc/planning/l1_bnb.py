@@ -7,11 +7,13 @@ Each node is the LP over ``u = u⁺ − u⁻`` (``u⁺, u⁻ ≥ 0``, the box of
 
 exact because with ``w_i > 0`` an optimum never has both ``u⁺_i`` and ``u⁻_i`` positive (and
 with ``w_i = 0`` either split is optimal); it has the rows of the QP nodes and no others
-(the ``−a ≤ u ≤ a`` form doubles the rows; measured 1.3–2x slower per node),
-solved by HiGHS' dual simplex, warm-started from the basis of the previous node
-(:mod:`stmpc.planning.highs_adapter`). The search, its pruning and its exactness are those of
-:func:`stmpc.planning.bnb.solve_bnb` without the strong-convexity bounds (an LP has none):
-every child is solved when its parent is expanded, cheapest first.
+(the ``−a ≤ u ≤ a`` form adds ``2·N·m`` rows; measured ~15 % slower per node LP on the
+planar family at N = 2). Each is solved by HiGHS' dual simplex, warm-started from the basis
+of the previous node (:mod:`stmpc.planning.highs_adapter`). The search, its pruning and its
+exactness are those of :func:`stmpc.planning.bnb.solve_bnb` without the strong-convexity
+bounds (an LP has none): every child is solved when its parent is expanded, cheapest first,
+and the branched disjunction is the one farthest (Euclidean row distances) from the node's
+optimum (planar N = 4: 565 → 298 LPs against the first open disjunction).
 
 Measured against the SCIP path (the big-M MILP of :mod:`stmpc.planning.scip_adapter`, gap
 1e-6) in ``scripts/bench.py --section planner`` (L1 rows).
