@@ -14,7 +14,7 @@ Sections (``--section``):
   importable; ``Threads = 1``), with the ratios of the medians and the costs:
 
   - *sub-tasks*: the 4-state planar double integrator of ``scenarios/planar.toml``, T = 24,
-    ``N`` targets ``F[2i, 2i+10]`` (unit boxes on a circle of radius 4) plus one ``G``
+    ``N`` targets ``F[2i, 2i+12]`` (unit boxes on a circle of radius 4) plus one ``G``
     arena, ``N`` in ``--subtasks`` (default 1…8);
   - *horizon*: the drone of ``scenarios/drone.toml`` with every time bound and ``T`` scaled
     by ``T/20``, ``T`` in ``--horizons`` (default 20 40 80 160);
@@ -123,7 +123,7 @@ def planar_subtasks(N: int, T: int = 24, cost: str = "quadratic"):
     for i in range(N):
         angle = -math.pi / 2 + 2 * math.pi * i / 8
         cx, cy = 5 + 4 * math.cos(angle), 5 + 4 * math.sin(angle)
-        parts.append(f"F[{2 * i},{min(T, 2 * i + 10)}] (px in [{cx - 0.5:.3f},{cx + 0.5:.3f}]"
+        parts.append(f"F[{2 * i},{min(T, 2 * i + 12)}] (px in [{cx - 0.5:.3f},{cx + 0.5:.3f}]"
                      f" & py in [{cy - 0.5:.3f},{cy + 0.5:.3f}])")
     parts.append(f"G[0,{T}] (px in [-1,11] & py in [-1,11])")
     data["name"] = f"planar-N{N}"
