@@ -35,7 +35,8 @@ def test_planner_families_print_bnb_and_scip_with_equal_costs(capsys):
     bench = load_bench()
     code = bench.main(["--section", "planner", "--K", "0.15", "--repeats", "1",
                        "--scip-repeats", "0", "--subtasks", "2", "--horizons", "20",
-                       "--budget", "0", "--scip-time-limit", "20"])
+                       "--budget", "0", "--scip-time-limit", "20", "--l1-subtasks",
+                       "--l1-horizons", "--loop-runs", "1", "--quick"])
     out = capsys.readouterr().out
     assert code == 0
     assert "sub-task family" in out and "horizon family" in out
