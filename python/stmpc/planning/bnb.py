@@ -31,8 +31,8 @@ working set stays valid). An optional ``guess`` (the previous plan shifted) seed
 incumbent by one QP (:func:`_seed`).
 
 Measured (``scripts/bench.py --section planner``, against the search before: first open
-disjunction, every child QP solved at once from an empty working set): planar N = 6 1961 →
-556 QPs, N = 8 5591 → 1520, the drone at T = 160 453 → 215, at T = 20 16 → 11. Tried and
+disjunction, every child QP solved at once from an empty working set): planar N = 6 5,661 →
+1,161 QPs, N = 8 36,905 → 4,394, the drone at T = 160 453 → 215, at T = 20 16 → 11. Tried and
 dropped: probing every alternative at the root (one QP each, as bounds for all nodes: more
 QPs than it saves: 80 % of the planar family's infeasible nodes are infeasible only in
 combination), and learning conflicting pairs of alternatives from DAQP's multipliers at
