@@ -18,12 +18,14 @@ Sections (``--section``):
     arena, ``N`` in ``--subtasks`` (default 1…8);
   - *horizon*: the drone of ``scenarios/drone.toml`` with every time bound and ``T`` scaled
     by ``T/20``, ``T`` in ``--horizons`` (default 20 40 80 160);
-  - *L1*: both families' small members with the cost ``Σ|u_k|``: the LP branch and bound
-    against SCIP's MILP;
-  - *warm*: the drone inside its closed loop: every Problem 1 of a disturbed run solved cold
-    and warm-started from the previous plan.
+  - *L1*: both families' small members (``--l1-subtasks``, ``--l1-horizons``) with the cost
+    ``Σ|u_k|``: the LP branch and bound against SCIP's MILP;
+  - *warm*: every Problem 1 met along ``--loop-runs`` disturbed runs that re-plan every
+    ``--every`` steps (drone, planar N = 4 and 6), solved cold and warm-started from the
+    previous plan (``plan(..., warm_start=...)``), best of 3 each.
 
-  ``--quick`` keeps ``N ≤ 4``, ``T ≤ 40`` and 3 repeats.
+  ``--quick`` keeps ``N ≤ 4``, ``T ≤ 40`` (L1: ``N ≤ 2``, ``T = 20``; warm: no N = 6) and 3
+  repeats.
 
 * ``closed_loop`` — the self-triggered loop on each scenario of ``--scenarios`` (default the
   drone and the planar double integrator) with the set backend ``--backend``: the cold
