@@ -8,6 +8,24 @@ Sections (``--section``):
   median, the interquartile range and min/max per solver and K, the ratio of the medians, the
   optimal costs, and the machine's core count. The first ``bnb`` call of a fresh planner (which
   also builds the cached rows of ``(t, I)``) is reported on its own as ``cold``.
+  Then two generated families, each instance solved at ``t = 0`` with ``K = 0.15`` by bnb
+  (median of ``--repeats`` solves, at most ``--budget`` seconds each instance), SCIP (one
+  solve, ``--scip-time-limit``) and Gurobi on the MIQP SCIP writes (when ``gurobipy`` is
+  importable; ``Threads = 1``), with the ratios of the medians and the costs:
+
+  - *sub-tasks*: the 4-state planar double integrator of ``scenarios/planar.toml``, T = 24,
+    ``N`` targets ``F[2i, 2i+12]`` (unit boxes on a circle of radius 4) plus one ``G``
+    arena, ``N`` in ``--subtasks`` (default 1…8);
+  - *horizon*: the drone of ``scenarios/drone.toml`` with every time bound and ``T`` scaled
+    by ``T/20``, ``T`` in ``--horizons`` (default 20 40 80 160);
+  - *L1*: both families' small members (``--l1-subtasks``, ``--l1-horizons``) with the cost
+    ``Σ|u_k|``: the LP branch and bound against SCIP's MILP;
+  - *warm*: every Problem 1 met along ``--loop-runs`` disturbed runs that re-plan every
+    ``--every`` steps (drone, planar N = 4 and 6), solved cold and warm-started from the
+    previous plan (``plan(..., warm_start=...)``), best of 3 each.
+
+  ``--quick`` keeps ``N ≤ 4``, ``T ≤ 40`` (L1: ``N ≤ 2``, ``T = 20``; warm: no N = 6) and 3
+  repeats.
 
 * ``closed_loop`` — the self-triggered loop on each scenario of ``--scenarios`` (default the
   drone and the planar double integrator) with the set backend ``--backend``: the cold
@@ -85,7 +103,232 @@ def bench_planner(args: argparse.Namespace) -> int:
         if "bnb" in results and "scip" in results:
             ratio = results["scip"][1]["median"] / results["bnb"][1]["median"]
             print(f"{K:>6g} {'ratio':>6}      scip/bnb median = {ratio:.0f}x")
+    if args.families:
+        bench_families(args)
+        bench_warm(args)
     return 0
+
+
+PLANAR = ROOT / "scenarios" / "planar.toml"
+FAMILY_K = 0.15
+
+
+def planar_subtasks(N: int, T: int = 24, cost: str = "quadratic"):
+    """The sub-task family: planar double integrator, ``N`` targets in windows, one ``G``."""
+    import math
+    import tomllib
+
+    from stmpc.io.scenario_file import scenario_from_dict
+
+    data = tomllib.loads(PLANAR.read_text())
+    parts = []
+    for i in range(N):
+        angle = -math.pi / 2 + 2 * math.pi * i / 8
+        cx, cy = 5 + 4 * math.cos(angle), 5 + 4 * math.sin(angle)
+        parts.append(f"F[{2 * i},{min(T, 2 * i + 12)}] (px in [{cx - 0.5:.3f},{cx + 0.5:.3f}]"
+                     f" & py in [{cy - 0.5:.3f},{cy + 0.5:.3f}])")
+    parts.append(f"G[0,{T}] (px in [-1,11] & py in [-1,11])")
+    data["name"] = f"planar-N{N}"
+    data["system"]["x0"] = [5.0, 5.0, 0.0, 0.0]
+    data["task"] = {"horizon": T, "spec": " & ".join(parts), "cost": cost}
+    return scenario_from_dict(data)
+
+
+def drone_horizon(T: int, cost: str = "quadratic"):
+    """The horizon family: the drone with every time bound and the horizon scaled by T/20."""
+    import re
+    import tomllib
+
+    from stmpc.io.scenario_file import scenario_from_dict
+
+    data = tomllib.loads(DRONE.read_text())
+    scale = T / data["task"]["horizon"]
+    data["name"] = f"drone-T{T}"
+    data["task"]["spec"] = re.sub(
+        r"(F|G|U'|U)\[(\d+),(\d+)\]",
+        lambda mt: f"{mt[1]}[{round(int(mt[2]) * scale)},{round(int(mt[3]) * scale)}]",
+        data["task"]["spec"])
+    data["task"]["horizon"] = T
+    data["task"]["cost"] = cost
+    return scenario_from_dict(data)
+
+
+def _timed_plans(scenario, settings, repeats: int, budget: float, **kw):
+    """Solve Problem 1 at t = 0 up to ``repeats`` times (stop after ``budget`` s); the last
+    result and the solve times. The first call (building the cached rows) is not timed."""
+    import time
+
+    from stmpc.planning import Planner
+
+    planner = Planner(scenario)
+    indices = scenario.normal_form.all_indices
+    first = planner.plan(0, scenario.x0, indices, FAMILY_K, settings=settings, **kw)
+    times, last, start = [], first, time.perf_counter()
+    for _ in range(repeats):
+        last = planner.plan(0, scenario.x0, indices, FAMILY_K, settings=settings, **kw)
+        times.append(last.solve_time)
+        if time.perf_counter() - start > budget:
+            break
+    if not times:
+        times = [first.solve_time]
+    return last, times
+
+
+def _gurobi_time(scenario, time_limit: float) -> tuple[float, float] | None:
+    """``(seconds, objective)`` of Gurobi on the model SCIP writes, or None without gurobipy."""
+    try:
+        import gurobipy
+    except ImportError:
+        return None
+    import tempfile
+    import time
+
+    from stmpc.planning import Planner
+    from stmpc.planning.instance import instantiate
+    from stmpc.planning.scip_adapter import write_model
+
+    planner = Planner(scenario)
+    inst = instantiate(planner.rows(0, scenario.normal_form.all_indices), scenario.x0, FAMILY_K)
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "problem1.mps"
+        write_model(inst, scenario.cost, path)
+        model = gurobipy.read(str(path))
+        model.Params.Threads = 1
+        model.Params.OutputFlag = 0
+        model.Params.TimeLimit = time_limit
+        model.Params.MIPGap = 1e-6
+        start = time.perf_counter()
+        model.optimize()
+        return time.perf_counter() - start, float(model.ObjVal)
+
+
+def _family_rows(name: str, sizes, make, args: argparse.Namespace, cost: str = "quadratic"
+                 ) -> list[tuple]:
+    """One row per instance of a family: (size, bnb stats, nodes, cost, scip, gurobi)."""
+    from stmpc.planning import PlannerSettings
+
+    rows = []
+    for size in sizes:
+        scenario = make(size, cost=cost)
+        bnb, times = _timed_plans(scenario, PlannerSettings(solver="bnb"), args.repeats,
+                                  args.budget)
+        scip = None
+        if args.scip_time_limit > 0:
+            scip_res, scip_times = _timed_plans(
+                scenario, PlannerSettings(solver="scip", time_limit=args.scip_time_limit,
+                                          gap=1e-6), 1, 0.0)
+            scip = (scip_times[0], scip_res.cost, scip_res.status)
+        gurobi = _gurobi_time(scenario, args.scip_time_limit or 60.0)
+        rows.append((size, bnb, _stats(times), len(times), scip, gurobi))
+        print(f"  {name} {size}: bnb {np.median(times) * 1e3:.2f} ms", file=sys.stderr)
+    return rows
+
+
+def _print_family(title: str, label: str, rows: list[tuple]) -> None:
+    print(f"\n{title}")
+    header = (f"{label:>4} {'n':>4} {'bnb med':>10} {'IQR':>9} {'nodes':>7} {'bnb cost':>12} "
+              f"{'scip':>10} {'scip/bnb':>9} {'scip cost':>12} {'gurobi':>10} {'gur/bnb':>8}")
+    print(header)
+    print("-" * len(header))
+    for size, bnb, st, n, scip, gurobi in rows:
+        med = st["median"]
+        line = (f"{size:>4} {n:>4d} {med:>10.3f} {st['iqr']:>9.3f} {bnb.nodes:>7d} "
+                f"{bnb.cost:>12.6f}")
+        if scip is None:
+            line += f" {'-':>10} {'-':>9} {'-':>12}"
+        else:
+            flag = "" if scip[2] == "optimal" else "*"
+            line += (f" {scip[0] * 1e3:>9.1f}{flag or ' '} {scip[0] * 1e3 / med:>8.1f}x "
+                     f"{scip[1]:>12.6f}")
+        if gurobi is None:
+            line += f" {'n/a':>10} {'-':>8}"
+        else:
+            line += f" {gurobi[0] * 1e3:>10.1f} {gurobi[0] * 1e3 / med:>7.2f}x"
+        print(line)
+
+
+def bench_families(args: argparse.Namespace) -> None:
+    """The sub-task and horizon families (see the module docstring)."""
+    subtasks = [n for n in args.subtasks if not args.quick or n <= 4]
+    horizons = [T for T in args.horizons if not args.quick or T <= 40]
+    print("\ntimes in ms (PlanResult.solve_time, rows cached); * = SCIP stopped at its time "
+          f"limit ({args.scip_time_limit:g} s, gap 1e-6); gurobi n/a: gurobipy not importable")
+    if subtasks:
+        _print_family(f"sub-task family (planar, T = 24, N targets + one G, K = {FAMILY_K})",
+                      "N", _family_rows("N", subtasks, planar_subtasks, args))
+    if horizons:
+        _print_family(f"horizon family (drone, bounds and T scaled, K = {FAMILY_K})", "T",
+                      _family_rows("T", horizons, drone_horizon, args))
+    l1_sub = [n for n in args.l1_subtasks if not args.quick or n <= 2]
+    l1_hor = [T for T in args.l1_horizons if not args.quick or T <= 20]
+    if l1_sub:
+        _print_family("L1 cost, sub-task family (LP branch and bound vs SCIP's MILP)", "N",
+                      _family_rows("L1 N", l1_sub, planar_subtasks, args, cost="l1"))
+    if l1_hor:
+        _print_family("L1 cost, horizon family (LP branch and bound vs SCIP's MILP)", "T",
+                      _family_rows("L1 T", l1_hor, drone_horizon, args, cost="l1"))
+
+
+def _loop_instances(scenario, runs: int, every: int, seed: int = 0) -> list[tuple]:
+    """Problem 1 instances met along disturbed runs that re-plan every ``every`` steps
+    (nominal inputs applied in between, uniform disturbances from ``W``'s bounding box):
+    ``(t, x, I, previous plan of the run or None)``, feasible ones only."""
+    from stmpc.planning import Planner, PlannerSettings
+    from stmpc.planning.condensed import bounding_box
+
+    planner = Planner(scenario)
+    form, system = scenario.normal_form, scenario.system
+    w_lo, w_hi = bounding_box(scenario.W)
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(runs):
+        x, indices, previous, t = scenario.x0.copy(), form.all_indices, None, 0
+        while t < scenario.horizon:
+            result = planner.plan(t, x, indices, FAMILY_K, settings=PlannerSettings(solver="bnb"))
+            if not result.feasible:
+                break
+            out.append((t, x.copy(), indices, previous))
+            previous = result
+            for k in range(min(every, scenario.horizon - t)):
+                indices = form.update(indices, x, t)
+                x = system.step(x, result.inputs[k], rng.uniform(w_lo, w_hi))
+                t += 1
+    return out
+
+
+def bench_warm(args: argparse.Namespace) -> None:
+    """Cold against warm-started (previous plan shifted) solves of in-loop instances."""
+    from stmpc.planning import Planner, PlannerSettings
+
+    cases = [("drone", lambda: drone_horizon(20)), ("planar N=4", lambda: planar_subtasks(4))]
+    if not args.quick:
+        cases.append(("planar N=6", lambda: planar_subtasks(6)))
+    print(f"\nwarm starts in the loop (re-plan every {args.every} steps, "
+          f"{args.loop_runs} disturbed runs, K = {FAMILY_K}); ms per solve")
+    header = (f"{'case':>12} {'n':>4} {'cold med':>9} {'warm med':>9} {'warm/cold':>9} "
+              f"{'cold sum':>9} {'warm sum':>9} {'nodes c/w':>11} {'same cost':>9}")
+    print(header)
+    print("-" * len(header))
+    settings = PlannerSettings(solver="bnb")
+    for name, make in cases:
+        scenario = make()
+        instances = _loop_instances(scenario, args.loop_runs, args.every)
+        planner = Planner(scenario)
+        cold, warm, nodes_c, nodes_w, same = [], [], 0, 0, True
+        for t, x, indices, previous in instances:
+            planner.plan(t, x, indices, FAMILY_K, settings=settings)  # rows cached
+            a = [planner.plan(t, x, indices, FAMILY_K, settings=settings) for _ in range(3)]
+            b = [planner.plan(t, x, indices, FAMILY_K, settings=settings, warm_start=previous)
+                 for _ in range(3)]
+            cold.append(min(r.solve_time for r in a))
+            warm.append(min(r.solve_time for r in b))
+            nodes_c += a[0].nodes
+            nodes_w += b[0].nodes
+            same &= abs(a[0].cost - b[0].cost) <= 1e-9 * max(1.0, abs(a[0].cost))
+        c, w = np.median(cold) * 1e3, np.median(warm) * 1e3
+        print(f"{name:>12} {len(cold):>4d} {c:>9.3f} {w:>9.3f} {w / c:>9.2f} "
+              f"{sum(cold) * 1e3:>9.1f} {sum(warm) * 1e3:>9.1f} {nodes_c:>5d}/{nodes_w:<5d} "
+              f"{str(same):>9}")
 
 
 def _closed_loop_figures(path: Path, args: argparse.Namespace) -> dict[str, dict[str, float]]:
@@ -184,6 +427,26 @@ def build_parser() -> argparse.ArgumentParser:
                         help="robustness thresholds (planner section)")
     parser.add_argument("--repeats", type=int, default=50, help="bnb solves per K")
     parser.add_argument("--scip-repeats", type=int, default=5, help="SCIP solves per K")
+    parser.add_argument("--subtasks", type=int, nargs="*", default=list(range(1, 9)),
+                        help="sub-task family sizes N (planner section)")
+    parser.add_argument("--horizons", type=int, nargs="*", default=[20, 40, 80, 160],
+                        help="horizon family sizes T (planner section)")
+    parser.add_argument("--budget", type=float, default=5.0,
+                        help="seconds of bnb repeats per family instance (planner section)")
+    parser.add_argument("--scip-time-limit", type=float, default=30.0,
+                        help="SCIP time limit per family instance, 0 skips SCIP (planner)")
+    parser.add_argument("--no-families", dest="families", action="store_false",
+                        help="only the drone table (planner section)")
+    parser.add_argument("--l1-subtasks", type=int, nargs="*", default=[1, 2, 3, 4],
+                        help="sub-task family sizes with the L1 cost (planner section)")
+    parser.add_argument("--l1-horizons", type=int, nargs="*", default=[20, 40, 80],
+                        help="horizon family sizes with the L1 cost (planner section)")
+    parser.add_argument("--every", type=int, default=2,
+                        help="steps between re-plans in the warm-start runs (planner)")
+    parser.add_argument("--loop-runs", type=int, default=3,
+                        help="disturbed runs per case for the warm-start figure (planner)")
+    parser.add_argument("--quick", action="store_true",
+                        help="small family members only (N <= 4, T <= 40), 3 repeats")
     parser.add_argument("--scenarios", type=Path, nargs="+",
                         default=[DRONE, ROOT / "scenarios" / "planar.toml"],
                         help="scenario files (closed_loop section; ratios to the first)")
@@ -198,6 +461,9 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     """Run the chosen sections in order; the exit code is the first non-zero one."""
     args = build_parser().parse_args(argv)
+    if args.quick:
+        args.repeats = min(args.repeats, 3)
+        args.scip_repeats = min(args.scip_repeats, 1)
     code = 0
     for name in args.section or list(SECTIONS):
         func, _ = SECTIONS[name]

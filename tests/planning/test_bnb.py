@@ -56,13 +56,18 @@ def test_time_limit_after_an_incumbent_keeps_it(drone_scenario, monkeypatch):
     inst = drone_instance(sc, 0.15)
     H = planner_for(sc).hessian(0)
     exact = bnb.solve_bnb(inst, H)
-    ticks = iter(range(10**6))
-    # the clock passes the deadline right after the root node has been expanded: one child
-    # of the root was already a feasible leaf, so that incumbent is returned
-    monkeypatch.setattr(bnb, "_clock", lambda: float(next(ticks)))
-    out = bnb.solve_bnb(inst, H, deadline=0.5)
+    # the clock ticks once per node: the first deadline at which an incumbent exists but the
+    # search is not finished returns that incumbent (here already the optimum, found by the
+    # first dive, but not yet proved: the gap is positive)
+    outs = []
+    for deadline in np.arange(0.5, exact.nodes + 0.5):
+        ticks = iter(range(10**6))
+        monkeypatch.setattr(bnb, "_clock", lambda ticks=ticks: float(next(ticks)))
+        outs.append(bnb.solve_bnb(inst, H, deadline=float(deadline)))
+    assert outs[0].status == "no_solution"
+    out = next(o for o in outs if o.status != "no_solution")
     assert out.status == "time_limit"
-    assert out.value > exact.value * 1.5
+    assert out.value >= exact.value * (1 - 1e-12) and out.nodes < exact.nodes
     assert 0.0 < out.gap < 1.0
     assert np.all(inst.A[inst.base_rows] @ out.u <= inst.beta[inst.base_rows] + 1e-9)
     # a deadline already past before the first node: no incumbent
@@ -99,3 +104,32 @@ def test_scip_prints_nothing_unless_verbose(drone_scenario, capfd):
          settings=PlannerSettings(solver="scip"))
     out, err = capfd.readouterr()
     assert out == "" and err == ""
+
+
+def test_warm_start_from_the_previous_plan_keeps_the_optimum(drone_scenario):
+    from stmpc.planning.planner import shifted_guess
+
+    sc = drone_scenario
+    indices = sc.normal_form.all_indices
+    first = plan(sc, 0, sc.x0, indices, 0.15)
+    x2 = first.states[2] + np.array([0.03, -0.02])
+    cold = plan(sc, 2, x2, indices, 0.15)
+    warm = plan(sc, 2, x2, indices, 0.15, warm_start=first)
+    assert cold.status == warm.status == "optimal"
+    assert rel_close(warm.cost, cold.cost, abs_=1e-10)
+    assert_plan_invariants(sc, 2, x2, indices, 0.15, warm)
+    assert shifted_guess(first, sc.horizon - 2).shape == ((sc.horizon - 2) * sc.system.m,)
+    assert shifted_guess(cold, sc.horizon) is None  # shorter than the new horizon
+
+
+@pytest.mark.parametrize("guess_kind", ["far", "zeros", "wrong_length"])
+def test_any_guess_leaves_the_optimum_unchanged(drone_scenario, guess_kind):
+    sc = drone_scenario
+    inst = drone_instance(sc, 0.15)
+    H = planner_for(sc).hessian(0)
+    exact = bnb.solve_bnb(inst, H)
+    d = inst.n_vars
+    guess = {"far": np.full(d, 2.5), "zeros": np.zeros(d), "wrong_length": np.zeros(d + 1)}
+    seeded = bnb.solve_bnb(inst, H, guess=guess[guess_kind])
+    assert seeded.status == "optimal"
+    assert rel_close(seeded.value, exact.value, abs_=1e-12)

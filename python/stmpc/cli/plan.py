@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -33,7 +34,8 @@ def _add_plan_parser(subparsers: Any) -> None:
         "examples:\n"
         "  stmpc plan scenarios/drone.toml\n"
         "  stmpc plan scenarios/drone.toml --K 0.3 --solver scip\n"
-        "  stmpc plan scenarios/planar.toml --json > plan.json\n\n"
+        "  stmpc plan scenarios/planar.toml --json > plan.json\n"
+        "  stmpc plan scenarios/drone.toml --write-model problem1.mps\n\n"
         "exit codes: 0 solved, 1 infeasible (the largest reachable robustness is printed),\n"
         "2 usage or scenario error",
     )
@@ -44,9 +46,12 @@ def _add_plan_parser(subparsers: Any) -> None:
                         help="instant to plan at, 0 <= t < T (default 0)")
     parser.add_argument("--solver", choices=SOLVERS, default=None,
                         help="auto (default from the scenario), bnb (structured branch and "
-                             "bound, quadratic costs) or scip (mixed-integer program)")
+                             "bound, quadratic or L1 costs) or scip (mixed-integer program)")
     parser.add_argument("--time-limit", type=argtypes.positive, default=None, metavar="S",
                         help="solver time limit in seconds (default: controller.time_limit)")
+    parser.add_argument("--write-model", type=Path, default=None, metavar="FILE",
+                        help="also write Problem 1 as the big-M MIQP/MILP SCIP solves, to "
+                             "FILE.lp, FILE.mps or FILE.cip (for any other solver)")
     parser.add_argument("--json", action="store_true", help="print the result as JSON")
     parser.set_defaults(handler=_cmd_plan)
 
@@ -70,6 +75,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         time_limit=scenario.controller.time_limit if args.time_limit is None else args.time_limit,
         gap=scenario.controller.gap,
     )
+    if args.write_model is not None:
+        _write_model(scenario, t, indices, K, args.write_model)
     result = plan(scenario, t, scenario.x0, indices, K, settings=settings)
     if args.json:
         print(json.dumps(plan_record(scenario, result, t, K, indices), indent=2))
@@ -144,3 +151,17 @@ def _trajectory_table(scenario: Any, result: Any, t: int) -> str:
     out = ["  ".join(h.rjust(w) for h, w in zip(header, widths, strict=True))]
     out += ["  ".join(c.rjust(w) for c, w in zip(r, widths, strict=True)) for r in rows]
     return "\n".join(out)
+
+
+def _write_model(scenario: Any, t: int, indices: frozenset[int], K: float, path: Path) -> None:
+    """``stmpc plan --write-model``: the model of Problem 1 at ``(t, x0, I, K)`` to ``path``."""
+    from stmpc.planning import planner_for
+    from stmpc.planning.instance import instantiate
+    from stmpc.planning.scip_adapter import write_model
+
+    inst = instantiate(planner_for(scenario).rows(t, indices), scenario.x0, K)
+    try:
+        write_model(inst, scenario.cost, path)
+    except (ValueError, OSError) as exc:
+        raise StmpcError(f"--write-model: {exc}") from None
+    print(f"model written to {path}", file=sys.stderr)
