@@ -1,11 +1,28 @@
 """Vertex/facet conversion and variable elimination through pycddlib (the only `cdd` importer).
 
-pycddlib-standalone 3.0 runs the double description method in floating point. It is exact up
-to rounding, but can stop with "numerical inconsistency" on a few inputs (about 1% of random
-3-D/4-D hulls in our tests); every conversion is therefore retried with other row orders
-before it gives up with :class:`~stmpc.errors.SolverError`, and vertices that violate the
-inequalities are treated as such a failure. Its V → H conversion silently loses facets on
-large point sets, so hulls of points go through :mod:`stmpc.geometry.qhull_adapter`;
+pycddlib-standalone 3.0 runs the double description method in floating point only (its
+``cdd.gmp`` exact mode is not part of the standalone build). It is exact up to rounding on
+well-conditioned input, but not on all input: it can stop with "numerical inconsistency", it
+returns spurious rays (~1e-11) for bounded polytopes, and on sets with many nearly parallel
+rows (a Minkowski sum hulled by Qhull, 100+ rows in 3-D) it silently loses vertices — one in
+nine such 3-D pieces came back with fewer vertices than Qhull finds, once 3 of 48. Every result
+is therefore **validated** (DESIGN.md §3.9) before it is returned:
+
+* H → V (:func:`h_to_v`): every point satisfies the inequalities; every ray ``r`` (lines both
+  ways) satisfies ``A r̂ ≤ ε`` (a spurious ray of a bounded set violates some row by a lot);
+  a bounded result covers the whole polyhedron — every facet of ``conv(points)`` (Qhull, in the
+  points' affine hull) lies on a row of ``A`` tight at all its vertices, so
+  ``conv(points) ⊇ {A x ≤ b}``; a flat result also needs the polyhedron flat (LPs across the
+  points' affine hull); "empty" is confirmed by an LP.
+* V → H (:func:`v_to_h`): every input point satisfies every row, every row is touched by a
+  point, and every facet of the points' hull (Qhull) lies on a tight row.
+* Canonicalisation (:func:`canonical_h`): every dropped row is implied by the rows kept and
+  every kept row (equalities included) is valid for the input, both by LPs; a row that fails is
+  put back (an equality that fails is read as its inequality).
+
+A result that fails is recomputed with other row orders, then in exact rational arithmetic
+(:mod:`stmpc.geometry.exact`, exact for the float input as given), so every answer is either
+validated or exact. Hulls of points go through :mod:`stmpc.geometry.qhull_adapter`;
 :func:`v_to_h` is kept for small inputs and cross-checks.
 
 cdd's H-format is the array ``[b  −A]`` meaning ``b − A x ≥ 0`` (rows in ``lin_set`` are
@@ -15,11 +32,23 @@ equalities); its V-format is ``[t  v]`` with ``t = 1`` for a point and ``t = 0``
 
 from __future__ import annotations
 
+from collections import Counter
+
 import numpy as np
 
 from stmpc.errors import SolverError
+from stmpc.geometry import exact
 
 _ORDERS = (None, "MAX_INDEX", "MIN_INDEX", "LEX_MAX", "MIN_CUTOFF")
+EPS = 1e-9
+"""Relative tolerance of the checks: a slack, or a distance to a row, is compared with
+``EPS · max(1, ‖b‖∞, ‖points‖∞)`` on unit rows."""
+_FLAT_ROW = 1e-7
+"""A row whose part along the points' affine hull is shorter than this does not bound it."""
+
+routes: Counter = Counter()
+"""How many conversions each route answered: ``"float"`` (first cdd run valid), ``"reordered"``
+(another row order), ``"exact"`` (rational arithmetic). Diagnostics and tests only."""
 
 
 def _cdd():
@@ -28,30 +57,178 @@ def _cdd():
     return cdd
 
 
-def _polyhedron(array: list, generator: bool, valid=None):
-    """Run double description on ``array``, retrying other row orders on numerical failure.
-
-    ``valid(poly)`` (optional) rejects a result that came back inconsistent.
-    """
+def _run_cdd(array: list, generator: bool, order):
     cdd = _cdd()
     rep = cdd.RepType.GENERATOR if generator else cdd.RepType.INEQUALITY
-    last: object = None
-    for order in _ORDERS:
+    mat = cdd.matrix_from_array(array, rep_type=rep)
+    row_order = None if order is None else getattr(cdd.RowOrderType, order)
+    return cdd.polyhedron_from_matrix(mat, row_order=row_order)
+
+
+def _validated(array: list, generator: bool, read, check, exact_route):
+    """``read(poly)`` of the first cdd run (over the row orders) that passes ``check``; else
+    ``exact_route()``. ``check(result)`` returns ``None`` when valid, else the reason."""
+    for k, order in enumerate(_ORDERS):
         try:
-            mat = cdd.matrix_from_array(array, rep_type=rep)
-            row_order = None if order is None else getattr(cdd.RowOrderType, order)
-            poly = cdd.polyhedron_from_matrix(mat, row_order=row_order)
-        except RuntimeError as err:  # "Numerical inconsistency is found"
-            last = err
+            result = read(_run_cdd(array, generator, order))
+        except RuntimeError:  # "Numerical inconsistency is found"
             continue
-        if valid is None or valid(poly):
-            return poly
-        last = "a generator violates the inequalities"
-    raise SolverError(f"cdd double description failed for every row order: {last}")
+        if check(result) is None:
+            routes["float" if k == 0 else "reordered"] += 1
+            return result
+    try:
+        result = exact_route()
+    except (ArithmeticError, ValueError, MemoryError) as err:
+        raise SolverError(f"exact vertex/facet conversion failed: {err}") from err
+    routes["exact"] += 1
+    return result
 
 
 def _h_array(A: np.ndarray, b: np.ndarray) -> list:
     return np.hstack([b.reshape(-1, 1), -A]).tolist()
+
+
+def _unit(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rows scaled to unit norm; zero rows kept as they are."""
+    norms = np.linalg.norm(A, axis=1)
+    norms[norms == 0] = 1.0
+    return A / norms[:, None], b / norms
+
+
+def _frame(V: np.ndarray, eps: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(x0, N)`` with ``aff(V) = {x0 + N z}`` (orthonormal ``N``, widths above ``eps``)."""
+    x0 = V.mean(axis=0)
+    if len(V) <= 1:
+        return x0, np.zeros((V.shape[1], 0))
+    _, _, Wt = np.linalg.svd(V - x0, full_matrices=False)
+    proj = (V - x0) @ Wt.T
+    return x0, Wt[(proj.max(axis=0) - proj.min(axis=0)) > eps].T
+
+
+def _hull_simplices(Z: np.ndarray) -> np.ndarray | None:
+    """Facet simplices ``(f, d)`` (point indices) of ``conv(Z)``, ``Z`` spanning ``R^d``;
+    ``None`` when Qhull cannot build the hull."""
+    d = Z.shape[1]
+    if d == 1:
+        return np.array([[int(np.argmax(Z[:, 0]))], [int(np.argmin(Z[:, 0]))]])
+    from scipy.spatial import ConvexHull, QhullError
+
+    try:
+        return ConvexHull(Z).simplices
+    except QhullError:
+        try:
+            return ConvexHull(Z, qhull_options="Qt Qbb Qc Q12").simplices
+        except QhullError:
+            return None
+
+
+def _facets_on_rows(A: np.ndarray, b: np.ndarray, V: np.ndarray, eps: float) -> str | None:
+    """Whether every facet of ``conv(V)`` (inside ``aff(V)``) lies on a row of ``A x ≤ b``
+    tight at all its vertices, so that ``aff(V) ∩ {A x ≤ b} ⊆ conv(V)`` (``A`` unit rows;
+    ``V ⊆ {A x ≤ b}`` checked by the caller). ``None`` when it holds, else the reason."""
+    x0, N = _frame(V, eps)
+    d = N.shape[1]
+    if d == 0:
+        return None
+    simplices = _hull_simplices((V - x0) @ N)
+    if simplices is None:
+        return "Qhull could not build the hull of the points"
+    tight = np.abs(V @ A.T - b) <= eps
+    bounding = np.linalg.norm(A @ N, axis=1) > _FLAT_ROW
+    on_row = np.all(tight[simplices], axis=1) & bounding[None, :]
+    if not np.all(on_row.any(axis=1)):
+        return f"{int((~on_row.any(axis=1)).sum())} hull facets lie on no row (vertices lost)"
+    return None
+
+
+def _flat_as_claimed(A: np.ndarray, b: np.ndarray, V: np.ndarray, eps: float) -> str | None:
+    """For points spanning less than ``Rⁿ``: whether ``{A x ≤ b}`` lies in their affine hull
+    (``2 (n − d)`` LPs across it)."""
+    from stmpc.geometry.lp import maximize_many
+
+    x0, N = _frame(V, eps)
+    n, d = N.shape
+    if d == n:
+        return None
+    if d == 0:
+        C = np.eye(n)
+    else:
+        U, _, _ = np.linalg.svd(N, full_matrices=True)
+        C = U[:, d:].T
+    values, statuses = maximize_many(A, b, np.vstack([C, -C]))
+    if "error" in statuses:
+        return "LP failed while checking flatness"
+    ref = np.concatenate([C @ x0, -(C @ x0)])
+    if np.any(values > ref + eps):
+        return "the polyhedron is wider than the points' affine hull (a dimension lost)"
+    return None
+
+
+def _scale(b: np.ndarray, *arrays: np.ndarray) -> float:
+    top = float(np.abs(b).max(initial=0.0))
+    for X in arrays:
+        top = max(top, float(np.abs(X).max(initial=0.0)))
+    return EPS * max(1.0, top)
+
+
+def check_generators(A: np.ndarray, b: np.ndarray, points: np.ndarray, rays: np.ndarray,
+                     lines: np.ndarray) -> str | None:
+    """``None`` when ``conv(points) + cone(rays) + span(lines) = {x : A x ≤ b}`` passes the
+    checks of the module docstring, else the reason it fails.
+
+    Points must satisfy every row, rays and lines must be recession directions; a bounded
+    result must cover the polyhedron (every facet of its hull on a tight row, and flat only if
+    the polyhedron is); no generator at all must be confirmed empty by an LP.
+    """
+    A, b = _unit(np.asarray(A, dtype=float), np.asarray(b, dtype=float).reshape(-1))
+    eps = _scale(b, points)
+    if len(points) == 0:
+        if len(rays) or len(lines):
+            return "rays without a point"
+        from stmpc.geometry.lp import solve_lp
+
+        n = A.shape[1]
+        depth = solve_lp(np.r_[np.zeros(n), -1.0], np.hstack([A, np.ones((len(A), 1))]), b,
+                         bounds=[(None, None)] * n + [(None, 1.0)])
+        if depth.status == "error":
+            return "LP failed while checking emptiness"
+        if depth.status == "optimal" and -depth.value >= -eps:
+            return "reported empty but the inequalities have a solution"
+        return None
+    if np.any(points @ A.T > b + eps):
+        return "a point violates the inequalities"
+    for D, both in ((rays, False), (lines, True)):
+        if len(D):
+            Dn = D / np.linalg.norm(D, axis=1, keepdims=True)
+            S = Dn @ A.T
+            if np.any(S > EPS * 10) or (both and np.any(S < -EPS * 10)):
+                return "a spurious ray or line (not a recession direction)"
+    if len(rays) or len(lines):
+        return None
+    reason = _facets_on_rows(A, b, points, eps)
+    if reason is None:
+        reason = _flat_as_claimed(A, b, points, eps)
+    return reason
+
+
+def check_facets(points: np.ndarray, A: np.ndarray, b: np.ndarray) -> str | None:
+    """``None`` when ``{x : A x ≤ b} = conv(points)`` passes the checks of the module
+    docstring (points satisfy every row, every row touched, every hull facet on a tight row,
+    and the rows flat where the points are), else the reason it fails."""
+    V = np.asarray(points, dtype=float)
+    if len(A) == 0:
+        return "no row for a bounded hull"
+    A, b = _unit(np.asarray(A, dtype=float), np.asarray(b, dtype=float).reshape(-1))
+    eps = _scale(b, V)
+    slack = V @ A.T - b
+    if np.any(slack > eps):
+        return "an input point violates a row"
+    if not np.all((slack >= -eps).any(axis=0)):
+        return "a row touches no input point"
+    reason = _facets_on_rows(A, b, V, eps)
+    if reason is None:
+        reason = _flat_as_claimed(A, b, V, eps)
+    return reason
 
 
 def _split_h(array: list, lin_set, n: int, tol: float = 1e-12) -> tuple[np.ndarray, np.ndarray]:
@@ -77,7 +254,9 @@ def h_to_v(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.nda
     """Generators of ``{x : A x ≤ b}``: ``(points (k, n), rays (r, n), lines (l, n))``.
 
     The polyhedron is ``conv(points) + cone(rays) + span(lines)``; a bounded polytope has no
-    rays or lines, an empty one has no generator at all. Points are the vertices (minimal).
+    rays or lines, an empty one has no generator at all. Points include every vertex (a
+    float result may also hold a few non-extreme boundary points; an exact one is minimal).
+    Validated (:func:`check_generators`), else recomputed exactly (:mod:`.exact`).
     """
     A = np.asarray(A, dtype=float)
     b = np.asarray(b, dtype=float).reshape(-1)
@@ -85,38 +264,73 @@ def h_to_v(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.nda
     if A.shape[0] == 0:
         eye = np.eye(n)
         return np.zeros((1, n)), np.zeros((0, n)), eye
-    scale = 1e-7 * max(1.0, float(np.abs(b).max(initial=0.0)))
 
-    def points_inside(poly) -> bool:
-        G = np.array(_cdd().copy_generators(poly).array, dtype=float).reshape(-1, n + 1)
-        pts = G[G[:, 0] > 0.5, 1:]
-        return bool(np.all(pts @ A.T <= b + scale * np.linalg.norm(A, axis=1)))
+    def read(poly):
+        gen = _cdd().copy_generators(poly)
+        if not gen.array:
+            return np.zeros((0, n)), np.zeros((0, n)), np.zeros((0, n))
+        G = np.array(gen.array, dtype=float)
+        lin = np.zeros(len(G), dtype=bool)
+        if gen.lin_set:
+            lin[list(gen.lin_set)] = True
+        point = G[:, 0] > 0.5
+        return G[point & ~lin, 1:], G[~point & ~lin, 1:], G[~point & lin, 1:]
 
-    poly = _polyhedron(_h_array(A, b), generator=False, valid=points_inside)
-    gen = _cdd().copy_generators(poly)
-    if not gen.array:
-        return np.zeros((0, n)), np.zeros((0, n)), np.zeros((0, n))
-    G = np.array(gen.array, dtype=float)
-    lin = np.zeros(len(G), dtype=bool)
-    if gen.lin_set:
-        lin[list(gen.lin_set)] = True
-    point = G[:, 0] > 0.5
-    return G[point & ~lin, 1:], G[~point & ~lin, 1:], G[~point & lin, 1:]
+    return _validated(_h_array(A, b), False, read, lambda res: check_generators(A, b, *res),
+                      lambda: exact.h_to_v(A, b))
 
 
 def v_to_h(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``(A, b)`` with ``conv(points) = {x : A x ≤ b}``; ``points`` has shape ``(k, n)``, ``k ≥ 1``.
 
     A lower-dimensional hull (a point, a segment, …) comes back with its affine hull as pairs
-    of opposite inequalities. Rows are not normalised.
+    of opposite inequalities. Rows are not normalised. Validated (:func:`check_facets`), else
+    recomputed exactly (:mod:`.exact`).
     """
     V = np.asarray(points, dtype=float)
     k, n = V.shape
     if k == 0:
         raise ValueError("v_to_h needs at least one point")
-    poly = _polyhedron(np.hstack([np.ones((k, 1)), V]).tolist(), generator=True)
-    ineq = _cdd().copy_inequalities(poly)
-    return _split_h(ineq.array, ineq.lin_set, n)
+
+    def read(poly):
+        ineq = _cdd().copy_inequalities(poly)
+        return _split_h(ineq.array, ineq.lin_set, n)
+
+    return _validated(np.hstack([np.ones((k, 1)), V]).tolist(), True, read,
+                      lambda res: check_facets(V, *res), lambda: exact.v_to_h(V))
+
+
+def _repair_canonical(A: np.ndarray, b: np.ndarray, A2: np.ndarray, b2: np.ndarray
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """``(A2, b2)`` checked against the input ``(A, b)`` by LPs and repaired.
+
+    A kept row that is not valid for the input (a wrong implicit equality) is dropped; an input
+    row not implied by the rows kept is added back. Then ``{A2 x ≤ b2} = {A x ≤ b}`` up to
+    the tolerance, at the cost of minimality where a repair was needed.
+    """
+    from stmpc.geometry.lp import maximize_many
+
+    Au, bu = _unit(A, b)
+    eps = _scale(bu)
+    if len(A2):
+        A2u, b2u = _unit(A2, b2)
+        valid, st = maximize_many(A, b, A2u)
+        if "error" in st:
+            raise SolverError("LP failed while checking a canonical form")
+        if np.all(valid == -np.inf):  # the input is empty: any form of the empty set will do
+            return A2, b2
+        keep = valid <= b2u + eps
+        A2, b2 = A2[keep], b2[keep]
+    if len(A2) == 0:
+        return A, b
+    implied, st = maximize_many(A2, b2, Au)
+    if "error" in st:
+        raise SolverError("LP failed while checking a canonical form")
+    missing = ~(implied <= bu + eps)
+    if missing.any():
+        routes["repaired"] += 1
+        A2, b2 = np.vstack([A2, A[missing]]), np.concatenate([b2, b[missing]])
+    return A2, b2
 
 
 def canonical_h(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -124,7 +338,8 @@ def canonical_h(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
     Redundant rows are removed and implicit equalities found; equalities are returned as pairs
     of inequalities. Works for unbounded polyhedra too. An empty polyhedron may come back with
-    a row ``0·x ≤ b``, ``b < 0``.
+    a row ``0·x ≤ b``, ``b < 0``. Checked by LPs against the input (:func:`_repair_canonical`):
+    a row wrongly dropped is put back, so the set is always the input's.
     """
     cdd = _cdd()
     A = np.asarray(A, dtype=float)
@@ -137,7 +352,8 @@ def canonical_h(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         cdd.matrix_canonicalize(mat)
     except RuntimeError as err:
         raise SolverError(f"cdd canonicalisation failed: {err}") from err
-    return _split_h(mat.array, mat.lin_set, n)
+    A2, b2 = _split_h(mat.array, mat.lin_set, n)
+    return _repair_canonical(A, b, A2, b2)
 
 
 def eliminate(A: np.ndarray, b: np.ndarray, drop: list[int]) -> tuple[np.ndarray, np.ndarray]:
