@@ -110,7 +110,7 @@ def test_check_generators_accepts_the_true_vertices():
 def test_check_generators_rejects_a_lost_vertex():
     A, b, V = _cube()
     z = np.zeros((0, 3))
-    assert "lie on no row" in cdd_adapter.check_generators(A, b, V[:-1], z, z)
+    assert "vertices lost" in cdd_adapter.check_generators(A, b, V[:-1], z, z)
 
 
 def test_check_generators_rejects_a_spurious_ray_and_a_point_outside():

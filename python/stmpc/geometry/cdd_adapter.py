@@ -141,6 +141,85 @@ def _facets_on_rows(A: np.ndarray, b: np.ndarray, V: np.ndarray, eps: float) -> 
     return None
 
 
+def _graph_closed(A: np.ndarray, b: np.ndarray, V: np.ndarray, eps: float) -> str | None:
+    """Whether every edge of ``{A x ≤ b}`` leaving a point of ``V`` ends at a point of ``V``
+    (``A`` unit rows, ``V`` inside). The graph of a polytope is connected, so then ``V`` holds
+    every vertex: ``conv(V) ⊇ {A x ≤ b}``. ``None`` when it holds, else the reason.
+
+    At a vertex ``v`` with tight rows ``T`` the edge directions are the extreme rays of the cone
+    ``{e : A_T e ≤ 0}`` (``−A_T⁻¹`` for a simple vertex, all simple vertices in one batch; exact
+    double description for a degenerate one); each edge is followed to the first row it meets
+    (ratio test) and its end must lie within ``100 ε`` of a point of ``V``. Points of ``V`` with
+    fewer than ``n`` independent tight rows are not vertices and are skipped.
+    """
+    n = A.shape[1]
+    slack = b - V @ A.T
+    room = np.maximum(slack, 0.0)
+    tight = slack <= eps
+    count = tight.sum(axis=1)
+    ends = []
+    seen = 0  # points confirmed to be vertices
+    simple = np.flatnonzero(count == n)
+    if len(simple):  # batched: -A_T⁻¹ for every simple vertex at once
+        T = np.argsort(~tight[simple], axis=1, kind="stable")[:, :n]
+        AT = A[T]
+        ok = np.linalg.cond(AT) < 1e8
+        E = -np.transpose(np.linalg.inv(np.where(ok[:, None, None], AT, np.eye(n))), (0, 2, 1))
+        E = E[ok] / np.linalg.norm(E[ok], axis=2, keepdims=True)
+        rows, T = simple[ok], T[ok]
+        rate = E @ A.T
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = np.where((rate > 1e-12) & ~tight[rows][:, None, :],
+                         room[rows][:, None, :] / rate, np.inf)
+        hit = t.argmin(axis=2)
+        step = np.take_along_axis(t, hit[..., None], axis=2)[..., 0]
+        if np.any(~np.isfinite(step)):
+            return "an edge of a bounded result is unbounded"
+        # an end whose tight rows (T minus the row left, plus the row hit) are those of a known
+        # point is found; the others are matched by distance
+        pattern = np.repeat(tight[rows][:, None, :], n, axis=1)
+        k_idx, e_idx = np.meshgrid(np.arange(len(rows)), np.arange(n), indexing="ij")
+        pattern[k_idx, e_idx, T] = False
+        pattern[k_idx, e_idx, hit] = True
+        known = {row.tobytes() for row in np.packbits(tight, axis=1)}
+        packed = np.packbits(pattern.reshape(-1, len(b)), axis=1)
+        found = np.array([row.tobytes() in known for row in packed])
+        X = (V[rows][:, None, :] + step[..., None] * E).reshape(-1, n)
+        ends.append(X[~found])
+        count[rows] = -1  # done
+        seen += len(rows)
+    for k in np.flatnonzero(count >= n):  # degenerate (or ill-conditioned) vertices
+        AT = A[tight[k]]
+        if np.linalg.matrix_rank(AT, tol=1e-9) < n:
+            continue
+        rays, lines = exact.extreme_rays(exact._integer_rows(-AT))
+        if lines:
+            continue
+        seen += 1
+        E = np.array([[float(x) for x in r] for r in rays], dtype=float).reshape(-1, n)
+        E = E / np.linalg.norm(E, axis=1, keepdims=True)
+        rate = E @ A.T
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = np.where((rate > 1e-12) & ~tight[k][None, :], room[k][None, :] / rate, np.inf)
+        step = t.min(axis=1)
+        if np.any(~np.isfinite(step)):
+            return "an edge of a bounded result is unbounded"
+        ends.append(V[k] + step[:, None] * E)
+    if seen == 0:
+        return "no point of the result is a vertex"
+    X = np.vstack(ends) if ends else np.zeros((0, n))
+    reach = 100 * eps  # an edge ending this close to a known point counts as found
+    if len(X) * len(V) <= 200_000:
+        dist = np.abs(X[:, None, :] - V[None, :, :]).max(axis=2).min(axis=1)
+    else:
+        from scipy.spatial import cKDTree
+
+        dist, _ = cKDTree(V).query(X, p=np.inf)
+    if np.any(dist > reach):
+        return f"{int((dist > reach).sum())} edges end at no point of the result (vertices lost)"
+    return None
+
+
 def _flat_as_claimed(A: np.ndarray, b: np.ndarray, V: np.ndarray, eps: float) -> str | None:
     """For points spanning less than ``Rⁿ``: whether ``{A x ≤ b}`` lies in their affine hull
     (``2 (n − d)`` LPs across it)."""
@@ -205,9 +284,11 @@ def check_generators(A: np.ndarray, b: np.ndarray, points: np.ndarray, rays: np.
                 return "a spurious ray or line (not a recession direction)"
     if len(rays) or len(lines):
         return None
-    reason = _facets_on_rows(A, b, points, eps)
-    if reason is None:
-        reason = _flat_as_claimed(A, b, points, eps)
+    reason = _flat_as_claimed(A, b, points, eps)
+    if reason is None and _frame(points, eps)[1].shape[1] == A.shape[1]:
+        reason = _graph_closed(A, b, points, eps)
+    elif reason is None:
+        reason = _facets_on_rows(A, b, points, eps)
     return reason
 
 
