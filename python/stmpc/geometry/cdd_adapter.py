@@ -383,25 +383,31 @@ def v_to_h(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def _repair_canonical(A: np.ndarray, b: np.ndarray, A2: np.ndarray, b2: np.ndarray
                       ) -> tuple[np.ndarray, np.ndarray]:
-    """``(A2, b2)`` checked against the input ``(A, b)`` by LPs and repaired.
+    """``(A2, b2)`` checked against the input ``(A, b)`` and repaired.
 
     A kept row that is not valid for the input (a wrong implicit equality) is dropped; an input
     row not implied by the rows kept is added back. Then ``{A2 x ≤ b2} = {A x ≤ b}`` up to
-    the tolerance, at the cost of minimality where a repair was needed.
+    the tolerance, at the cost of minimality where a repair was needed. When both sets are
+    bounded the test uses their validated vertices (precise to ``EPS``); otherwise LPs, which
+    HiGHS solves to its feasibility tolerance (~1e-7) only.
     """
-    from stmpc.geometry.lp import maximize_many
-
     Au, bu = _unit(A, b)
     eps = _scale(bu)
-    if len(A2):
-        A2u, b2u = _unit(A2, b2)
-        valid, st = maximize_many(A, b, A2u)
-        if "error" in st:
-            raise SolverError("LP failed while checking a canonical form")
-        if np.all(valid == -np.inf):  # the input is empty: any form of the empty set will do
-            return A2, b2
-        keep = valid <= b2u + eps
-        A2, b2 = A2[keep], b2[keep]
+    if len(A2) == 0:
+        return A, b
+    bounded_in = h_to_v(A, b)
+    if not (len(bounded_in[1]) or len(bounded_in[2])):
+        return _repair_by_vertices(A, b, A2, b2, bounded_in[0], eps)
+    from stmpc.geometry.lp import maximize_many
+
+    A2u, b2u = _unit(A2, b2)
+    valid, st = maximize_many(A, b, A2u)
+    if "error" in st:
+        raise SolverError("LP failed while checking a canonical form")
+    if np.all(valid == -np.inf):  # the input is empty: any form of the empty set will do
+        return A2, b2
+    keep = valid <= b2u + eps
+    A2, b2 = A2[keep], b2[keep]
     if len(A2) == 0:
         return A, b
     implied, st = maximize_many(A2, b2, Au)
@@ -412,6 +418,34 @@ def _repair_canonical(A: np.ndarray, b: np.ndarray, A2: np.ndarray, b2: np.ndarr
         routes["repaired"] += 1
         A2, b2 = np.vstack([A2, A[missing]]), np.concatenate([b2, b[missing]])
     return A2, b2
+
+
+def _repair_by_vertices(A: np.ndarray, b: np.ndarray, A2: np.ndarray, b2: np.ndarray,
+                        V: np.ndarray, eps: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_repair_canonical` for a bounded input with vertices ``V``: kept rows must hold
+    at every vertex of the input, input rows must hold at every vertex of the result (rows
+    put back until they do)."""
+    Au, bu = _unit(A, b)
+    if len(V) == 0:
+        return A2, b2  # the input is empty: any form of the empty set will do
+    A2u, b2u = _unit(A2, b2)
+    keep = (V @ A2u.T - b2u).max(axis=0) <= eps
+    if not keep.all():
+        routes["repaired"] += 1
+    A2, b2 = A2[keep], b2[keep]
+    for _ in range(len(A)):
+        if len(A2) == 0:
+            return A, b
+        pts, rays, lines = h_to_v(A2, b2)
+        if len(rays) or len(lines):
+            missing = np.ones(len(A), dtype=bool)  # unbounded: put every row back
+        else:
+            missing = (pts @ Au.T - bu).max(axis=0, initial=-np.inf) > eps
+        if not missing.any():
+            return A2, b2
+        routes["repaired"] += 1
+        A2, b2 = np.vstack([A2, A[missing]]), np.concatenate([b2, b[missing]])
+    return A, b
 
 
 def canonical_h(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -362,7 +362,12 @@ def remove_redundancy(P: HPolytope, tol: float = TOL) -> HPolytope:
         return HPolytope.empty(n)
     if A.shape[0] == 0:
         return HPolytope(A, b)
-    A, b = planar.dedupe_normals(A, b)
+    # merge only rows whose unit normals agree to rounding: merging normals 1e-6 apart (as
+    # planar.dedupe_normals does) moves the set by 1e-6 times its diameter
+    _, first, group = np.unique(np.round(A, 14), axis=0, return_index=True, return_inverse=True)
+    tightest = np.full(len(first), np.inf)
+    np.minimum.at(tightest, group.reshape(-1), b)
+    A, b = A[first], tightest
     V = P.vertices
     if V is None:
         points, rays, lines = cdd_adapter.h_to_v(A, b)

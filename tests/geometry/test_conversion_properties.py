@@ -1,0 +1,92 @@
+"""Property tests: vertex/facet conversions agree with the exact-rational reference.
+
+Random polytopes of every family in ``property_families`` (nearly parallel, duplicated and zero
+rows, 100+ rows, flat), 2–4-D in the default suite and 2–6-D with more seeds in the ``slow``
+suite. The reference is :mod:`stmpc.geometry.exact` on the float input as given, so every
+disagreement beyond rounding is a conversion error.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from property_families import ALL, FULL, exact_vertices, outside
+from scipy.spatial import ConvexHull, QhullError
+
+from stmpc.geometry import cdd_adapter, exact, ops
+from stmpc.geometry.polytope import HPolytope
+
+
+def _tol(*arrays: np.ndarray) -> float:
+    """The conversions' tolerance: 1e-9 relative to the coordinates (cdd_adapter.EPS)."""
+    return 1e-9 * max([1.0] + [float(np.abs(X).max(initial=0.0)) for X in arrays])
+
+
+def _beyond(X: np.ndarray, Y: np.ndarray) -> float:
+    """Largest distance by which a point of ``X`` lies outside ``conv(Y)`` (Qhull's facets of
+    the hull of ``Y``; exact ones for a flat ``Y``)."""
+    if len(X) == 0:
+        return -np.inf
+    try:
+        h = ConvexHull(Y)
+        A, b = h.equations[:, :-1], -h.equations[:, -1]
+    except QhullError:
+        A, b = exact.v_to_h(Y)
+    return outside(A, b, X)
+
+
+def _same_hull(X: np.ndarray, Y: np.ndarray) -> bool:
+    tol = 10 * _tol(X, Y)
+    return _beyond(X, Y) <= tol and _beyond(Y, X) <= tol
+
+
+def _cases(dims, seeds, families):
+    return [pytest.param(name, n, s, id=f"{name}-{n}d-{s}")
+            for name in families for n in dims for s in seeds
+            if not (name == "many_rows" and n > 4)]
+
+
+def check_vertices(name: str, n: int, seed: int) -> None:
+    rng = np.random.default_rng(1000 * n + seed)
+    P, _, _ = ALL[name](rng, n)
+    ref = exact_vertices(P)
+    V = ops.vertices(HPolytope(P.A, P.b))
+    assert outside(P.A, P.b, V) <= _tol(V)  # nothing outside P
+    assert _beyond(ref, V) <= 10 * _tol(V)  # no vertex lost
+    R = ops.remove_redundancy(HPolytope(P.A, P.b))
+    assert R.vertices is not None
+    assert _same_hull(exact_vertices(R), ref)
+
+
+def check_facets(name: str, n: int, seed: int) -> None:
+    rng = np.random.default_rng(2000 * n + seed)
+    P, _, _ = ALL[name](rng, n)
+    ref = exact_vertices(P)
+    A, b = cdd_adapter.v_to_h(ref)
+    assert outside(A, b, ref) <= _tol(ref)  # every input point inside the facets
+    back = exact_vertices(HPolytope(A, b))
+    assert _beyond(back, ref) <= 10 * _tol(ref)  # no facet lost (the hull is not larger)
+    A2, b2 = cdd_adapter.canonical_h(P.A, P.b)
+    assert _same_hull(exact_vertices(HPolytope(A2, b2)), ref)
+
+
+@pytest.mark.parametrize(("name", "n", "seed"), _cases([2, 3, 4], [0, 1], ALL))
+def test_vertices_match_the_exact_reference(name, n, seed):
+    check_vertices(name, n, seed)
+
+
+@pytest.mark.parametrize(("name", "n", "seed"), _cases([2, 3, 4], [0], ALL))
+def test_facets_and_canonical_forms_match_the_exact_reference(name, n, seed):
+    check_facets(name, n, seed)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("name", "n", "seed"), _cases([2, 3, 4, 5, 6], range(2, 8), ALL))
+def test_vertices_match_the_exact_reference_many(name, n, seed):
+    check_vertices(name, n, seed)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("name", "n", "seed"), _cases([5, 6], range(3), FULL))
+def test_facets_match_the_exact_reference_high_dimension(name, n, seed):
+    check_facets(name, n, seed)
