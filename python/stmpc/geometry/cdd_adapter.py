@@ -244,9 +244,14 @@ def _flat_as_claimed(A: np.ndarray, b: np.ndarray, V: np.ndarray, eps: float) ->
 
 
 def _scale(b: np.ndarray, *arrays: np.ndarray) -> float:
-    top = float(np.abs(b).max(initial=0.0))
+    """``EPS`` times the size of the set: the largest coordinate of the points given, else the
+    median offset of the unit rows ``b`` (far redundant rows, e.g. nearly zero rows of an
+    elimination normalised to offsets of 1e16, must not loosen the checks)."""
+    top = 0.0
     for X in arrays:
         top = max(top, float(np.abs(X).max(initial=0.0)))
+    if not any(np.size(X) for X in arrays) and np.size(b):
+        top = float(np.median(np.abs(b)))
     return EPS * max(1.0, top)
 
 
