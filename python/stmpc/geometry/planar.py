@@ -38,7 +38,8 @@ def dedupe_normals(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray
     """Unit rows with (numerically) equal normals merged into the tightest one (any dimension)."""
     if len(b) <= 1:
         return A, b
-    same = A @ A.T >= 1.0 - 1e-12
+    # equal up to rounding only: merging normals 1e-6 apart moves the set by 1e-6 x its size
+    same = np.abs(A[:, None, :] - A[None, :, :]).max(axis=2) <= 1e-14
     first = np.argmax(same, axis=1)
     keep = first == np.arange(len(b))
     tightest = np.where(same, b[None, :], np.inf).min(axis=1)
