@@ -453,6 +453,35 @@ def _repair_by_vertices(A: np.ndarray, b: np.ndarray, A2: np.ndarray, b2: np.nda
     return A, b
 
 
+def restore_needed_rows(A: np.ndarray, b: np.ndarray, keep: np.ndarray, suspects: np.ndarray
+                        ) -> np.ndarray:
+    """``keep`` with every row of ``suspects`` put back that the kept rows do not imply.
+
+    For a redundancy test that dropped rows it could not classify with certainty (rows touching
+    the polytope at fewer than ``n`` independent vertices, e.g. a facet between nearly parallel
+    rows): the validated vertices of ``{A_keep x ≤ b_keep}`` must satisfy every suspect row,
+    else the most violated one is kept and the test repeated. ``A`` has unit rows, the kept
+    set must be bounded (otherwise every suspect is kept).
+    """
+    keep = np.asarray(keep, dtype=bool).copy()
+    todo = np.flatnonzero(np.asarray(suspects, dtype=bool) & ~keep)
+    while len(todo):
+        pts, rays, lines = h_to_v(A[keep], b[keep])
+        if len(rays) or len(lines):
+            keep[todo] = True
+            break
+        if len(pts) == 0:
+            break
+        worst = (pts @ A[todo].T - b[todo]).max(axis=0)
+        eps = _scale(b, pts)
+        if worst.max() <= eps:
+            break
+        routes["row restored"] += 1
+        keep[todo[int(np.argmax(worst))]] = True
+        todo = np.delete(todo, int(np.argmax(worst)))
+    return keep
+
+
 def canonical_h(A: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Minimal H-representation of ``{x : A x ≤ b}`` (cdd ``matrix_canonicalize``).
 

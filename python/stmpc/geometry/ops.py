@@ -386,6 +386,8 @@ def remove_redundancy(P: HPolytope, tol: float = TOL) -> HPolytope:
         for i in np.flatnonzero(facet):
             pts = V[active[:, i]]
             facet[i] = np.linalg.matrix_rank(pts[1:] - pts[0], tol=tol) == n - 1
+    # a dropped row that touches P may still be a facet (nearly parallel rows): check it
+    facet = cdd_adapter.restore_needed_rows(A, b, facet, active.any(axis=0))
     return HPolytope(A[facet], b[facet], vertices=V)
 
 
