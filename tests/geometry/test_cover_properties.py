@@ -94,3 +94,17 @@ def test_cover_never_accepts_an_uncovered_sample(name, n, seed):
     if not (f == "many_rows" and n > 3)])
 def test_cover_never_accepts_an_uncovered_sample_many(name, n, seed):
     check_cover(name, n, seed)
+
+
+def test_a_clip_without_its_vertices_does_not_break_the_cover_test(monkeypatch):
+    real_clip = cover.clip
+
+    def bare_clip(*args, **kwargs):  # what remove_redundancy returned after spurious rays
+        R = real_clip(*args, **kwargs)
+        return HPolytope(R.A, R.b)
+
+    monkeypatch.setattr(cover, "clip", bare_clip)
+    P = HPolytope.box(np.zeros(3), np.ones(3))
+    halves = [HPolytope.box(-np.ones(3), [0.5, 2, 2]), HPolytope.box([0.5, -1, -1], 2 * np.ones(3))]
+    assert cover.is_covered(P, halves)
+    assert not cover.is_covered(P, halves[:1] + [HPolytope.box([0.6, -1, -1], 2 * np.ones(3))])

@@ -65,6 +65,12 @@ class _Member:
         return np.all(self.slack(X) <= tol, axis=1)
 
 
+def _with_vertices(R: HPolytope, tol: float) -> HPolytope:
+    """``R`` with its vertices (guard: a clip whose redundancy removal came back without them,
+    as it did when cdd reported spurious rays, would otherwise fail here with a TypeError)."""
+    return R if R.vertices is not None else HPolytope(R.A, R.b, vertices=vertices(R, tol))
+
+
 def _overlaps(R: HPolytope, VR: np.ndarray, Q: _Member, S: np.ndarray, tol: float) -> bool:
     """Whether ``R ∩ Q`` may have interior (False is a proof that it has none).
 
@@ -108,11 +114,11 @@ def _subtract(R: HPolytope, Q: _Member, tol: float) -> list[HPolytope]:
         q, h = Q.A[i], Q.b[i]
         s = cur.vertices @ q - h
         if s.max() > tol:
-            pieces.append(clip(cur, -q, -h, tol))
+            pieces.append(_with_vertices(clip(cur, -q, -h, tol), tol))
         if s.min() >= -tol:  # nothing of the remainder is left below this facet
             return pieces
         if step + 1 < len(cutting):
-            cur = clip(cur, q, h, tol)
+            cur = _with_vertices(clip(cur, q, h, tol), tol)
             if len(cur.vertices) <= R.dim:  # no interior left
                 return pieces
     return pieces
