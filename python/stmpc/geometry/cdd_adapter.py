@@ -4,22 +4,26 @@ pycddlib-standalone 3.0 runs the double description method in floating point onl
 ``cdd.gmp`` exact mode is not part of the standalone build). It is exact up to rounding on
 well-conditioned input, but not on all input: it can stop with "numerical inconsistency", it
 returns spurious rays (~1e-11) for bounded polytopes, and on sets with many nearly parallel
-rows (a Minkowski sum hulled by Qhull, 100+ rows in 3-D) it silently loses vertices — one in
-nine such 3-D pieces came back with fewer vertices than Qhull finds, once 3 of 48. Every result
+rows (a Minkowski sum hulled by Qhull, 100+ rows in 3-D) it silently loses vertices — about
+one in eleven such 3-D pieces disagreed with Qhull, once 3 of 48 vertices came back. Every result
 is therefore **validated** (DESIGN.md §3.9) before it is returned:
 
 * H → V (:func:`h_to_v`): every point satisfies the inequalities; every ray ``r`` (lines both
   ways) satisfies ``A r̂ ≤ ε`` (a spurious ray of a bounded set violates some row by a lot);
-  a bounded result covers the whole polyhedron — every facet of ``conv(points)`` (Qhull, in the
-  points' affine hull) lies on a row of ``A`` tight at all its vertices, so
-  ``conv(points) ⊇ {A x ≤ b}``; a flat result also needs the polyhedron flat (LPs across the
-  points' affine hull); "empty" is confirmed by an LP.
+  a bounded full-dimensional result holds every vertex — every edge of the polytope leaving a
+  returned vertex ends at a returned vertex (:func:`_graph_closed`; the graph of a polytope is
+  connected), so ``conv(points) ⊇ {A x ≤ b}``; a flat result needs the polyhedron flat (LPs
+  across the points' affine hull) and every facet of ``conv(points)`` in that hull on a tight
+  row; "empty" is confirmed by an LP.
 * V → H (:func:`v_to_h`): every input point satisfies every row, every row is touched by a
   point, and every facet of the points' hull (Qhull) lies on a tight row.
-* Canonicalisation (:func:`canonical_h`): every dropped row is implied by the rows kept and
-  every kept row (equalities included) is valid for the input, both by LPs; a row that fails is
-  put back (an equality that fails is read as its inequality).
+* Canonicalisation (:func:`canonical_h`): every kept row (equalities included) is valid for
+  the input and every dropped row is implied by the rows kept — by validated vertices when the
+  input is bounded, by LPs otherwise; a row that fails is put back (a wrong equality dropped).
+* Redundancy removal in :func:`stmpc.geometry.ops.remove_redundancy`: a dropped row that
+  touches the polytope is checked by :func:`restore_needed_rows`.
 
+``ε`` is ``EPS = 1e-9`` times the size of the set (:func:`_scale`).
 A result that fails is recomputed with other row orders, then in exact rational arithmetic
 (:mod:`stmpc.geometry.exact`, exact for the float input as given), so every answer is either
 validated or exact. Hulls of points go through :mod:`stmpc.geometry.qhull_adapter`;
