@@ -92,3 +92,25 @@ def outside(A: np.ndarray, b: np.ndarray, X: np.ndarray) -> float:
     if len(A) == 0:
         return -np.inf
     return float((X @ A.T - b).max())
+
+
+def support_gap(V: np.ndarray, A: np.ndarray, b: np.ndarray, Y: np.ndarray,
+                rng: np.random.Generator | None = None) -> float:
+    """How far ``conv(V)`` reaches beyond ``conv(Y)``, where ``V`` are the vertices of
+    ``{A x ≤ b}``: ``max_d h_V(d) − h_Y(d)`` over one direction inside the normal cone of each
+    vertex (the mean of its tight unit rows: a vertex outside ``conv(Y)`` shows there) and 64
+    random directions. No hull of ``Y`` is built (in 6-D Qhull gives 10⁵ facets)."""
+    if len(V) == 0:
+        return -np.inf
+    if len(Y) == 0:
+        return np.inf
+    Au, bu, _ = ops.unit_rows(HPolytope(A, b))
+    scale = 1e-9 * max(1.0, float(np.abs(V).max()))
+    tight = np.abs(V @ Au.T - bu) <= 1e3 * scale
+    D = (tight.astype(float) @ Au)
+    norms = np.linalg.norm(D, axis=1)
+    D = D[norms > 1e-12] / norms[norms > 1e-12, None]
+    rng = np.random.default_rng(0) if rng is None else rng
+    R = rng.normal(size=(64, V.shape[1]))
+    D = np.vstack([D, R / np.linalg.norm(R, axis=1, keepdims=True)])
+    return float(((V @ D.T).max(axis=0) - (Y @ D.T).max(axis=0)).max())

@@ -10,34 +10,15 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from property_families import ALL, FULL, exact_vertices, outside
-from scipy.spatial import ConvexHull, QhullError
+from property_families import ALL, FULL, exact_vertices, outside, support_gap
 
-from stmpc.geometry import cdd_adapter, exact, ops
+from stmpc.geometry import cdd_adapter, ops
 from stmpc.geometry.polytope import HPolytope
 
 
 def _tol(*arrays: np.ndarray) -> float:
     """The conversions' tolerance: 1e-9 relative to the coordinates (cdd_adapter.EPS)."""
     return 1e-9 * max([1.0] + [float(np.abs(X).max(initial=0.0)) for X in arrays])
-
-
-def _beyond(X: np.ndarray, Y: np.ndarray) -> float:
-    """Largest distance by which a point of ``X`` lies outside ``conv(Y)`` (Qhull's facets of
-    the hull of ``Y``; exact ones for a flat ``Y``)."""
-    if len(X) == 0:
-        return -np.inf
-    try:
-        h = ConvexHull(Y)
-        A, b = h.equations[:, :-1], -h.equations[:, -1]
-    except QhullError:
-        A, b = exact.v_to_h(Y)
-    return outside(A, b, X)
-
-
-def _same_hull(X: np.ndarray, Y: np.ndarray) -> bool:
-    tol = 10 * _tol(X, Y)
-    return _beyond(X, Y) <= tol and _beyond(Y, X) <= tol
 
 
 def _cases(dims, seeds, families):
@@ -51,23 +32,26 @@ def check_vertices(name: str, n: int, seed: int) -> None:
     P, _, _ = ALL[name](rng, n)
     ref = exact_vertices(P)
     V = ops.vertices(HPolytope(P.A, P.b))
-    assert outside(P.A, P.b, V) <= _tol(V)  # nothing outside P
-    assert _beyond(ref, V) <= 10 * _tol(V)  # no vertex lost
+    tol = _tol(V, ref)
+    assert outside(P.A, P.b, V) <= tol  # nothing outside P
+    assert support_gap(ref, P.A, P.b, V) <= 10 * tol  # no vertex lost
     R = ops.remove_redundancy(HPolytope(P.A, P.b))
     assert R.vertices is not None
-    assert _same_hull(exact_vertices(R), ref)
+    assert outside(R.A, R.b, ref) <= tol  # R ⊇ P
+    assert outside(P.A, P.b, exact_vertices(R)) <= tol  # R ⊆ P
 
 
 def check_facets(name: str, n: int, seed: int) -> None:
     rng = np.random.default_rng(2000 * n + seed)
     P, _, _ = ALL[name](rng, n)
     ref = exact_vertices(P)
+    tol = _tol(ref)
     A, b = cdd_adapter.v_to_h(ref)
-    assert outside(A, b, ref) <= _tol(ref)  # every input point inside the facets
-    back = exact_vertices(HPolytope(A, b))
-    assert _beyond(back, ref) <= 10 * _tol(ref)  # no facet lost (the hull is not larger)
+    assert outside(A, b, ref) <= tol  # every input point inside the facets
+    assert outside(P.A, P.b, exact_vertices(HPolytope(A, b))) <= 10 * tol  # no facet lost
     A2, b2 = cdd_adapter.canonical_h(P.A, P.b)
-    assert _same_hull(exact_vertices(HPolytope(A2, b2)), ref)
+    assert outside(A2, b2, ref) <= tol  # nothing of P cut off
+    assert outside(P.A, P.b, exact_vertices(HPolytope(A2, b2))) <= tol  # nothing added
 
 
 @pytest.mark.parametrize(("name", "n", "seed"), _cases([2, 3, 4], [0, 1], ALL))

@@ -13,27 +13,14 @@ import itertools
 
 import numpy as np
 import pytest
-from property_families import ALL, FULL, exact_vertices, outside
-from scipy.spatial import ConvexHull, QhullError
+from property_families import ALL, FULL, exact_vertices, outside, support_gap
 
-from stmpc.geometry import exact, ops
+from stmpc.geometry import ops
 from stmpc.geometry.polytope import HPolytope
 
 
 def _tol(*arrays: np.ndarray) -> float:
     return 1e-8 * max([1.0] + [float(np.abs(X).max(initial=0.0)) for X in arrays])
-
-
-def _beyond(X: np.ndarray, Y: np.ndarray) -> float:
-    """Largest distance by which a point of ``X`` lies outside ``conv(Y)``."""
-    if len(X) == 0:
-        return -np.inf
-    try:
-        h = ConvexHull(Y)
-        A, b = h.equations[:, :-1], -h.equations[:, -1]
-    except QhullError:
-        A, b = exact.v_to_h(Y)
-    return outside(A, b, X)
 
 
 def disturbance(kind: str, rng: np.random.Generator, n: int) -> HPolytope:
@@ -63,9 +50,10 @@ def check_sum(name: str, kind: str, n: int, seed: int) -> None:
     sums = (exact_vertices(P)[:, None, :] + exact_vertices(Q)[None]).reshape(-1, n)
     tol = _tol(sums)
     assert outside(S.A, S.b, sums) <= tol  # every p + q in the result
-    assert _beyond(exact_vertices(S), sums) <= tol  # nothing more
+    assert support_gap(exact_vertices(S), S.A, S.b, sums) <= tol  # nothing more
     if S.vertices is not None:
-        assert _beyond(S.vertices, sums) <= tol and outside(S.A, S.b, S.vertices) <= tol
+        assert support_gap(S.vertices, S.A, S.b, sums) <= tol
+        assert outside(S.A, S.b, S.vertices) <= tol
 
 
 def _system(rng: np.random.Generator, n: int, singular: bool):
@@ -94,13 +82,14 @@ def check_preimage(name: str, kind: str, n: int, seed: int, singular: bool) -> N
                    np.hstack([X.A, np.zeros((X.n_constraints, m))])]),
         np.concatenate([bS - hW, U.b, X.b]))
     ref = exact_vertices(lifted)[:, :n]
-    got = exact_vertices(ops.intersection(pre, X))
+    clipped = ops.intersection(pre, X)
+    got = exact_vertices(clipped)
     if len(ref) == 0:
         assert len(got) == 0
         return
     tol = _tol(ref)
-    assert _beyond(got, ref) <= tol  # inner: no state the reference lacks
-    assert _beyond(ref, got) <= tol  # and exact: nothing lost
+    assert support_gap(got, clipped.A, clipped.b, ref) <= tol  # inner: nothing the ref lacks
+    assert outside(clipped.A, clipped.b, ref) <= tol  # and exact: nothing lost
 
 
 SUM_CASES = [pytest.param(f, k, n, s, id=f"{f}-{k}-{n}d-{s}") for f in ALL for k in KINDS
