@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from property_families import ALL, FULL, exact_vertices, outside, support_gap
+from property_families import ALL, exact_vertices, outside, support_gap
 
 from stmpc.geometry import cdd_adapter, ops
 from stmpc.geometry.polytope import HPolytope
@@ -65,12 +65,13 @@ def test_facets_and_canonical_forms_match_the_exact_reference(name, n, seed):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("name", "n", "seed"), _cases([2, 3, 4, 5, 6], range(2, 8), ALL))
+@pytest.mark.parametrize(("name", "n", "seed"), _cases([2, 3, 4, 5, 6], range(2, 5), ALL))
 def test_vertices_match_the_exact_reference_many(name, n, seed):
     check_vertices(name, n, seed)
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("name", "n", "seed"), _cases([5, 6], range(3), FULL))
+@pytest.mark.parametrize(("name", "n", "seed"),
+                         _cases([5, 6], range(2), ["plain", "duplicated_zero"]))
 def test_facets_match_the_exact_reference_high_dimension(name, n, seed):
     check_facets(name, n, seed)

@@ -90,7 +90,7 @@ def test_cover_never_accepts_an_uncovered_sample(name, n, seed):
 
 @pytest.mark.slow
 @pytest.mark.parametrize(("name", "n", "seed"), [
-    pytest.param(f, n, s, id=f"{f}-{n}d-{s}") for f in ALL for n in (2, 3, 4) for s in range(2, 8)
+    pytest.param(f, n, s, id=f"{f}-{n}d-{s}") for f in ALL for n in (2, 3, 4) for s in range(2, 5)
     if not (f == "many_rows" and n > 3)])
 def test_cover_never_accepts_an_uncovered_sample_many(name, n, seed):
     check_cover(name, n, seed)

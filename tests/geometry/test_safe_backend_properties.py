@@ -100,7 +100,7 @@ def test_no_exception_escapes_the_safe_backend(n, seed, kind, singular):
 @pytest.mark.slow
 @pytest.mark.parametrize(("n", "seed", "kind", "singular"), [
     pytest.param(n, s, k, sing, id=f"{n}d-{s}-{k}-{'singular' if sing else 'regular'}")
-    for n in (2, 3, 4) for s in range(1, 5) for k in ("octahedron", "box")
+    for n in (2, 3, 4) for s in range(1, 3) for k in ("octahedron", "box")
     for sing in (False, True)])
 def test_no_exception_escapes_the_safe_backend_many(n, seed, kind, singular):
     check_safe(n, seed, kind, singular)

@@ -137,7 +137,7 @@ def test_check_generators_rejects_a_false_empty_and_a_lost_dimension():
 def test_check_facets_rejects_a_lost_facet_and_an_untouched_row():
     A, b, V = _cube()
     assert cdd_adapter.check_facets(V, A, b) is None
-    assert "lie on no row" in cdd_adapter.check_facets(V, A[:-1], b[:-1])
+    assert "unbounded" in cdd_adapter.check_facets(V, A[:-1], b[:-1])  # a lost facet
     assert "touches no" in cdd_adapter.check_facets(V, A, b + np.r_[0, 0, 0, 0, 0, 0.5])
 
 

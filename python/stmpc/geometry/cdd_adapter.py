@@ -16,7 +16,8 @@ is therefore **validated** (DESIGN.md §3.9) before it is returned:
   across the points' affine hull) and every facet of ``conv(points)`` in that hull on a tight
   row; "empty" is confirmed by an LP.
 * V → H (:func:`v_to_h`): every input point satisfies every row, every row is touched by a
-  point, and every facet of the points' hull (Qhull) lies on a tight row.
+  point, and every vertex of the rows is an input point (the same edge walk from the input
+  points; every facet of the points' hull on a tight row when they are flat).
 * Canonicalisation (:func:`canonical_h`): every kept row (equalities included) is valid for
   the input and every dropped row is implied by the rows kept — by validated vertices when the
   input is bounded, by LPs otherwise; a row that fails is put back (a wrong equality dropped).
@@ -315,9 +316,11 @@ def check_facets(points: np.ndarray, A: np.ndarray, b: np.ndarray) -> str | None
         return "an input point violates a row"
     if not np.all((slack >= -eps).any(axis=0)):
         return "a row touches no input point"
-    reason = _facets_on_rows(A, b, V, eps)
-    if reason is None:
-        reason = _flat_as_claimed(A, b, V, eps)
+    reason = _flat_as_claimed(A, b, V, eps)
+    if reason is None and _frame(V, eps)[1].shape[1] == A.shape[1]:
+        reason = _graph_closed(A, b, V, eps)  # every vertex of the rows is an input point
+    elif reason is None:
+        reason = _facets_on_rows(A, b, V, eps)
     return reason
 
 
