@@ -362,7 +362,12 @@ def remove_redundancy(P: HPolytope, tol: float = TOL) -> HPolytope:
         return HPolytope.empty(n)
     if A.shape[0] == 0:
         return HPolytope(A, b)
-    A, b = planar.dedupe_normals(A, b)
+    # merge only rows whose unit normals agree to rounding: merging normals 1e-6 apart (as
+    # planar.dedupe_normals does) moves the set by 1e-6 times its diameter
+    _, first, group = np.unique(np.round(A, 14), axis=0, return_index=True, return_inverse=True)
+    tightest = np.full(len(first), np.inf)
+    np.minimum.at(tightest, group.reshape(-1), b)
+    A, b = A[first], tightest
     V = P.vertices
     if V is None:
         points, rays, lines = cdd_adapter.h_to_v(A, b)
@@ -381,6 +386,8 @@ def remove_redundancy(P: HPolytope, tol: float = TOL) -> HPolytope:
         for i in np.flatnonzero(facet):
             pts = V[active[:, i]]
             facet[i] = np.linalg.matrix_rank(pts[1:] - pts[0], tol=tol) == n - 1
+    # a dropped row that touches P may still be a facet (nearly parallel rows): check it
+    facet = cdd_adapter.restore_needed_rows(A, b, facet, active.any(axis=0))
     return HPolytope(A[facet], b[facet], vertices=V)
 
 
