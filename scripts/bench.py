@@ -17,11 +17,24 @@ Sections (``--section``):
   IQRs and counts per scenario, the issue's targets, and the ratio of each figure to the
   first scenario's.
 
+* ``scaling`` — how the feasible sets, the trigger-time procedure and whole runs grow with the
+  problem, on families generated here (no scenario file): ``decoupled`` (n/2 stacked double
+  integrators, n = 2…12, one ``F`` and one ``G``, T = 15), ``coupled`` (a chain of n/2 masses
+  joined by springs and dampers, one force per mass, ZOH, n = 4…12), ``subtasks`` (the 4-state
+  planar double integrator, T = 24, N = 1…8 targets in windows plus one ``G``) and ``horizon``
+  (the 4-state planar, T = 20…160). Each instance runs in a child process stopped after
+  ``--instance-timeout`` s (reported as killed), the feasible sets cold once, then ``--runs``
+  closed-loop runs. Per family: medians, the ratio to the smallest instance and a fitted growth
+  rate (a factor per unit of the parameter from a least-squares fit of ``log t``; for the
+  horizon the exponent of ``t ∝ T^p``). ``--max-n``, ``--max-N``, ``--max-T`` and
+  ``--families`` limit the work.
+
 Example::
 
     python scripts/bench.py --section closed_loop
     python scripts/bench.py --section closed_loop --backend julia
     python scripts/bench.py --section planner
+    python scripts/bench.py --section scaling --max-n 6 --max-N 4 --max-T 40 --runs 3
     python scripts/bench.py --section planner --repeats 200 --scip-repeats 3 --K 0.05 0.3
 """
 
@@ -161,11 +174,201 @@ def bench_closed_loop(args: argparse.Namespace) -> int:
     return 0
 
 
+# ------------------------------------------------------------------------------------ scaling
+#: Families of the scaling section and their parameter values (the parameter's name first).
+FAMILIES: dict[str, tuple[str, tuple[int, ...]]] = {
+    "decoupled": ("n", (2, 4, 6, 8, 10, 12)),
+    "coupled": ("n", (4, 6, 8, 10, 12)),
+    "subtasks": ("N", (1, 2, 3, 4, 5, 6, 7, 8)),
+    "horizon": ("T", (20, 40, 80, 160)),
+}
+
+
+def _box_text(names: list[str], lo: float, hi: float) -> str:
+    return " & ".join(f"{name} in [{lo:g},{hi:g}]" for name in names)
+
+
+def _chain_dict(n: int, coupled: bool, horizon: int = 15) -> dict:
+    """n/2 double integrators (decoupled) or a chain of n/2 masses joined by springs and
+    dampers (one force per mass, ZOH with dt = 0.5): one F and one G on the positions."""
+    d = n // 2
+    dt = 0.5
+    if coupled:
+        from scipy.signal import cont2discrete
+
+        k_s, c_d = 1.0, 0.2  # spring and damper between neighbours (and to the wall)
+        K = np.zeros((d, d))
+        for i in range(d):
+            K[i, i] = 2.0 if i < d - 1 else 1.0
+            if i + 1 < d:
+                K[i, i + 1] = K[i + 1, i] = -1.0
+        Ac = np.zeros((n, n))
+        Ac[0::2, 1::2] = np.eye(d)
+        Ac[1::2, 0::2] = -k_s * K
+        Ac[1::2, 1::2] = -c_d * K
+        Bc = np.zeros((n, d))
+        Bc[1::2, :] = np.eye(d)
+        A, B, *_ = cont2discrete((Ac, Bc, np.eye(n), np.zeros((n, d))), dt)
+    else:
+        A = np.kron(np.eye(d), [[1.0, dt], [0.0, 1.0]])
+        B = np.kron(np.eye(d), [[dt * dt / 2], [dt]])
+    names = [f"{kind}{i + 1}" for i in range(d) for kind in ("p", "v")]
+    pos = names[0::2]
+    lower, upper = [], []
+    for name in names:
+        lower.append(-2.0 if name[0] == "p" else -3.0)
+        upper.append(12.0 if name[0] == "p" else 3.0)
+    lo_t, hi_t = (3.0, 5.0) if coupled else (4.0, 6.0)
+    spec = (f"F[0,{horizon * 2 // 3}] ({_box_text(pos, lo_t, hi_t)}) & "
+            f"G[0,{horizon}] ({_box_text(pos, -1.0, 11.0)})")
+    return {
+        "name": f"{'coupled' if coupled else 'decoupled'}-{n}",
+        "system": {"states": names, "inputs": [f"u{i + 1}" for i in range(d)],
+                   "A": np.asarray(A).tolist(), "B": np.asarray(B).tolist(),
+                   "x0": [0.0] * n},
+        "sets": {"X": {"lower": lower, "upper": upper},
+                 "U": {"lower": [-1.5] * d, "upper": [1.5] * d},
+                 "W": {"lower": [-0.02] * n, "upper": [0.02] * n}},
+        "task": {"horizon": horizon, "spec": spec, "cost": "quadratic"},
+        "controller": {"K": 0.05, "T_max": 5},
+    }
+
+
+#: Targets of the sub-task family, visited in this order (boxes of side 2 on the planar arena).
+_TARGETS = ((4, 4), (8, 2), (8, 8), (2, 8), (6, 6), (10, 6), (4, 10), (0, 4))
+
+
+def _planar_dict(N: int, horizon: int) -> dict:
+    """The 4-state planar double integrator with ``N`` targets in windows plus one G."""
+    width = horizon // max(N, 1)
+    parts = []
+    for k in range(N):
+        cx, cy = _TARGETS[k % len(_TARGETS)]
+        a, b = k * width + max(1, width // 3), (k + 1) * width
+        parts.append(f"F[{a},{b}] (px in [{cx - 1},{cx + 1}] & py in [{cy - 1},{cy + 1}])")
+    parts.append(f"G[0,{horizon}] (px in [-1,11] & py in [-1,11])")
+    return {
+        "name": f"planar-N{N}-T{horizon}",
+        "system": {"states": ["px", "py", "vx", "vy"], "inputs": ["ax", "ay"],
+                   "A": [[1, 0, 0.5, 0], [0, 1, 0, 0.5], [0, 0, 1, 0], [0, 0, 0, 1]],
+                   "B": [[0.125, 0], [0, 0.125], [0.5, 0], [0, 0.5]],
+                   "x0": [0.0, 0.0, 0.0, 0.0]},
+        "sets": {"X": {"lower": [-2, -2, -3, -3], "upper": [12, 12, 3, 3]},
+                 "U": {"lower": [-1.5, -1.5], "upper": [1.5, 1.5]},
+                 "W": {"lower": [-0.02] * 4, "upper": [0.02] * 4}},
+        "task": {"horizon": horizon, "spec": " & ".join(parts), "cost": "quadratic"},
+        "controller": {"K": 0.05, "T_max": 5},
+    }
+
+
+def scaling_scenario(family: str, value: int) -> dict:
+    """The scenario dictionary of one instance of a scaling family."""
+    if family in ("decoupled", "coupled"):
+        return _chain_dict(value, family == "coupled")
+    if family == "subtasks":
+        return _planar_dict(value, 24)
+    if family == "horizon":
+        return _planar_dict(2, value)
+    raise ValueError(f"unknown family {family!r}")
+
+
+def scaling_instance(family: str, value: int, runs: int) -> dict:
+    """Feasible sets (cold), trigger procedure and whole runs of one instance (in seconds)."""
+    import time
+
+    from stmpc.control.closed_loop import RunOptions, SelfTriggeredController
+    from stmpc.experiments.scenario_file import scenario_from_dict
+    from stmpc.reach.feasible_sets import compute_feasible_sets
+
+    scenario = scenario_from_dict(scaling_scenario(family, value), f"<{family} {value}>")
+    start = time.perf_counter()
+    sets = compute_feasible_sets(scenario)
+    out = {"sets": time.perf_counter() - start, "polytopes": sets.n_polytopes}
+    if runs <= 0:
+        return out
+    controller = SelfTriggeredController(scenario, feasible_sets=sets)
+    results = [controller.run(RunOptions("uniform", seed)) for seed in range(runs)]
+    trigger = [s for r in results for s in r.trigger_compute]
+    out.update(trigger=float(np.median(trigger)) if trigger else float("nan"),
+               run=float(np.median([r.wall_time for r in results])),
+               tau=float(np.mean([r.mean_interval for r in results])),
+               sat=float(np.mean([r.satisfied for r in results])))
+    return out
+
+
+def _run_child(family: str, value: int, runs: int, timeout: float) -> dict:
+    """:func:`scaling_instance` in a child process; ``{"error": ...}`` when it fails or is
+    stopped after ``timeout`` s."""
+    import json
+    import subprocess
+
+    cmd = [sys.executable, str(Path(__file__).resolve()), "--scaling-instance",
+           f"{family}:{value}", "--runs", str(runs)]
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(ROOT / "python") + os.pathsep + env.get("PYTHONPATH", "")
+    try:
+        done = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env)
+    except subprocess.TimeoutExpired:
+        return {"error": f"killed after {timeout:g} s"}
+    if done.returncode != 0:
+        last = (done.stderr.strip().splitlines() or ["?"])[-1]
+        return {"error": last[:60]}
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def _growth(xs: list[float], ys: list[float], power: bool) -> str:
+    """Least-squares growth of ``ys``: factor per unit of ``x`` (or the exponent of ``x``)."""
+    pts = [(x, y) for x, y in zip(xs, ys, strict=True) if np.isfinite(y) and y > 0]
+    if len(pts) < 2:
+        return "-"
+    x = np.array([p[0] for p in pts], float)
+    y = np.log([p[1] for p in pts])
+    slope = np.polyfit(np.log(x) if power else x, y, 1)[0]
+    return f"T^{slope:.2f}" if power else f"{np.exp(slope):.2f}^x"
+
+
+def bench_scaling(args: argparse.Namespace) -> int:
+    """Growth of the set computations with n, N and T (see the module docstring)."""
+    limits = {"n": args.max_n, "N": args.max_N, "T": args.max_T}
+    print(f"Scaling; machine: {os.cpu_count()} cores; {args.runs} closed-loop runs per "
+          f"instance; instances stopped after {args.instance_timeout:g} s")
+    print("sets: feasible sets cold (s); trigger: trigger-time procedure, median over every "
+          "trigger (ms); run: whole run, median (ms)\n")
+    for family in args.families:
+        param, values = FAMILIES[family]
+        values = [v for v in values if v <= limits[param]]
+        rows = [(v, _run_child(family, v, args.runs, args.instance_timeout)) for v in values]
+        print(f"family {family} ({param})")
+        header = (f"{param:>4} {'sets s':>9} {'/first':>7} {'polys':>6} {'trigger ms':>11} "
+                  f"{'/first':>7} {'run ms':>9} {'/first':>7} {'tau':>5} {'sat':>5}")
+        print(header)
+        print("-" * len(header))
+        first: dict[str, float] = {}
+        for v, r in rows:
+            if "error" in r:
+                print(f"{v:>4} {r['error']}")
+                continue
+            cells = []
+            for key, scale, width in (("sets", 1.0, 9), ("trigger", 1e3, 11), ("run", 1e3, 9)):
+                value = r.get(key, float("nan")) * scale
+                first.setdefault(key, value)
+                cells.append(f"{value:>{width}.3f} {value / first[key]:>6.2f}x")
+            print(f"{v:>4} {cells[0]} {r['polytopes']:>6d} {cells[1]} {cells[2]} "
+                  f"{r.get('tau', float('nan')):>5.2f} {r.get('sat', float('nan')):>5.2f}")
+        ok = [(v, r) for v, r in rows if "error" not in r]
+        xs = [float(v) for v, _ in ok]
+        growth = [f"{key} {_growth(xs, [r.get(key, np.nan) for _, r in ok], param == 'T')}"
+                  for key in ("sets", "trigger", "run")]
+        print(f"growth ({param}): " + ", ".join(growth) + "\n")
+    return 0
+
+
 #: Section name -> (function, one-line description).
 SECTIONS: dict[str, tuple[Callable[[argparse.Namespace], int], str]] = {
     "planner": (bench_planner, "Problem 1 on the drone at t = 0, bnb vs SCIP"),
     "closed_loop": (bench_closed_loop, "feasible sets, prediction, trigger time, Problem 1 "
                                        "and whole runs per scenario"),
+    "scaling": (bench_scaling, "growth with the state dimension, the sub-tasks and the horizon"),
 }
 
 
@@ -192,12 +395,26 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--runs", type=int, default=20, help="closed-loop runs per scenario")
     parser.add_argument("--set-repeats", type=int, default=3,
                         help="cold feasible-set computations per scenario")
+    parser.add_argument("--families", nargs="+", choices=sorted(FAMILIES),
+                        default=list(FAMILIES), help="families (scaling section)")
+    parser.add_argument("--max-n", type=int, default=12, help="largest state dimension")
+    parser.add_argument("--max-N", type=int, default=8, help="most sub-tasks")
+    parser.add_argument("--max-T", type=int, default=160, help="longest horizon")
+    parser.add_argument("--instance-timeout", type=float, default=300.0,
+                        help="seconds before an instance is stopped (scaling section)")
+    parser.add_argument("--scaling-instance", help=argparse.SUPPRESS)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the chosen sections in order; the exit code is the first non-zero one."""
     args = build_parser().parse_args(argv)
+    if args.scaling_instance:  # child process of the scaling section: one JSON line
+        import json
+
+        family, value = args.scaling_instance.split(":")
+        print(json.dumps(scaling_instance(family, int(value), args.runs)))
+        return 0
     code = 0
     for name in args.section or list(SECTIONS):
         func, _ = SECTIONS[name]
