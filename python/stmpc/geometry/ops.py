@@ -28,7 +28,7 @@ from __future__ import annotations
 import numpy as np
 
 from stmpc.errors import SolverError
-from stmpc.geometry import cdd_adapter, planar, qhull_adapter
+from stmpc.geometry import cdd_adapter, planar, product, qhull_adapter, redundancy
 from stmpc.geometry.lp import maximize_many, solve_lp
 from stmpc.geometry.polytope import HPolytope
 
@@ -347,14 +347,29 @@ def from_vertices(V: np.ndarray, tol: float = TOL) -> HPolytope:
     return HPolytope(A, b, vertices=V[extreme])
 
 
-def remove_redundancy(P: HPolytope, tol: float = TOL) -> HPolytope:
+REDUNDANCY_VERTEX_DIM = 4
+"""Up to this dimension :func:`remove_redundancy` enumerates vertices (cdd) by default; above,
+it runs Clarkson's LP algorithm (:mod:`stmpc.geometry.redundancy`). Measured in
+``docs/DESIGN.md`` ("Set representation at scale")."""
+
+
+def remove_redundancy(P: HPolytope, tol: float = TOL, method: str = "auto") -> HPolytope:
     """An equivalent H-representation with unit rows and no redundant row.
 
     Zero rows are dropped (or make the result :meth:`HPolytope.empty`), rows are normalised and
-    equal normals merged; then, for a bounded ``P``, the facets are the rows active at ``≥ n``
-    affinely independent vertices (vertices by cdd, attached to the result); a
-    lower-dimensional ``P`` is rebuilt from its vertices (its affine hull as pairs of opposite
-    rows); an unbounded ``P`` goes through cdd's canonicalisation.
+    equal normals merged. ``method``:
+
+    * ``"vertices"``: for a bounded ``P`` the facets are the rows active at ``≥ n`` affinely
+      independent vertices (vertices by cdd, attached to the result); a lower-dimensional ``P``
+      is rebuilt from its vertices (its affine hull as pairs of opposite rows); an unbounded
+      ``P`` goes through cdd's canonicalisation.
+    * ``"lp"``: Clarkson's algorithm (:func:`stmpc.geometry.redundancy.nonredundant_rows`),
+      ``m + #facets`` small LPs, no vertex enumeration; a ``P`` without interior keeps its
+      (normalised) rows, an empty one gives :meth:`HPolytope.empty`. No vertices attached.
+    * ``"auto"`` (default): ``"vertices"`` when ``P`` carries its vertices or ``n ≤``
+      :data:`REDUNDANCY_VERTEX_DIM`, else ``"lp"``. A product of polytopes in coordinate
+      blocks (every row in one block, :func:`stmpc.geometry.product.row_blocks`) is reduced
+      block by block, each in its own dimension.
     """
     n = P.dim
     A, b, empty = unit_rows(P, tol)
@@ -363,6 +378,12 @@ def remove_redundancy(P: HPolytope, tol: float = TOL) -> HPolytope:
     if A.shape[0] == 0:
         return HPolytope(A, b)
     A, b = planar.dedupe_normals(A, b)
+    if method == "auto" and P.vertices is None and n > 2:
+        blocks = product.row_blocks(A)
+        if len(blocks) > 1:
+            return product.reduce_blocks(A, b, blocks, lambda Q: remove_redundancy(Q, tol))
+    if method == "lp" or (method == "auto" and P.vertices is None and n > REDUNDANCY_VERTEX_DIM):
+        return _redundancy_by_lp(A, b, tol)
     V = P.vertices
     if V is None:
         points, rays, lines = cdd_adapter.h_to_v(A, b)
@@ -382,6 +403,19 @@ def remove_redundancy(P: HPolytope, tol: float = TOL) -> HPolytope:
             pts = V[active[:, i]]
             facet[i] = np.linalg.matrix_rank(pts[1:] - pts[0], tol=tol) == n - 1
     return HPolytope(A[facet], b[facet], vertices=V)
+
+
+def _redundancy_by_lp(A: np.ndarray, b: np.ndarray, tol: float) -> HPolytope:
+    """``{A x ≤ b}`` (unit rows, distinct normals) without redundant rows, by Clarkson."""
+    n = A.shape[1]
+    centre, radius = chebyshev_ball(HPolytope(A, b), tol)
+    if radius == -np.inf:
+        return HPolytope.empty(n)
+    if radius <= tol or not np.isfinite(radius):
+        return HPolytope(A, b)  # flat or unbounded: same set, rows kept
+    reach = 1e4 * max(1.0, float(np.abs(b).max()), float(np.abs(centre).max()))
+    keep = redundancy.nonredundant_rows(A, b, centre, centre - reach, centre + reach, tol)
+    return HPolytope(A[keep], b[keep])
 
 
 # ---------------------------------------------------------------------------------------------
@@ -680,6 +714,10 @@ def preimage_robust(
     AS, bS, empty = unit_rows(target, tol)
     if empty:
         return HPolytope.empty(n)
+    if n > 2:
+        blocks = product.dynamics_blocks(A, B, AS, U.A)
+        if len(blocks) > 1:
+            return _preimage_by_blocks(AS, bS, A, B, U, blocks, tol)
     direct = _preimage_by_zonotope(AS, bS, A, B, U, tol)
     if direct is not None:
         return direct
@@ -688,6 +726,30 @@ def preimage_robust(
         np.concatenate([bS, U.b]),
     )
     return project(lifted, n, tol)
+
+
+def _preimage_by_blocks(AS: np.ndarray, bS: np.ndarray, A: np.ndarray, B: np.ndarray,
+                        U: HPolytope, blocks: list[tuple[np.ndarray, np.ndarray]], tol: float
+                        ) -> HPolytope:
+    """The pre-image of ``{y : AS y ≤ bS}`` (``W`` already subtracted) as the product of the
+    pre-images of its factors, for dynamics, target and ``U`` that split into the ``blocks``
+    (:func:`stmpc.geometry.product.dynamics_blocks`). Exact: with ``x = (x_1, …, x_k)``,
+    ``u = (u_1, …, u_k)`` and no row across blocks, ``∃u`` splits into one ``∃u_j`` per block."""
+    n = A.shape[0]
+    parts = []
+    for states, inputs in blocks:
+        rows = product.rows_in(AS, states)
+        if len(rows) == 0:
+            continue  # no constraint on this block: its pre-image is the whole block
+        T = HPolytope(AS[np.ix_(rows, states)], bS[rows])
+        if len(inputs):
+            urows = product.rows_in(U.A, inputs)
+            Uk = HPolytope(U.A[np.ix_(urows, inputs)], U.b[urows])
+            Bk = B[np.ix_(states, inputs)]
+        else:  # no input acts here: a zero input keeps the formula
+            Uk, Bk = HPolytope.box(np.zeros(1), np.zeros(1)), np.zeros((len(states), 1))
+        parts.append((states, preimage_robust(T, A[np.ix_(states, states)], Bk, Uk, None, tol)))
+    return product.embed(parts, n)
 
 
 def _preimage_by_zonotope(AS: np.ndarray, bS: np.ndarray, A: np.ndarray, B: np.ndarray,

@@ -1,0 +1,88 @@
+"""Redundancy removal by LPs (Clarkson's algorithm), without a vertex enumeration.
+
+A row ``a_i·x ≤ b_i`` of ``P = {x : A x ≤ b}`` is *redundant* when dropping it leaves the set
+unchanged, i.e. when ``max {a_i·x : A_{−i} x ≤ b_{−i}} ≤ b_i``. Testing every row against all
+the others costs ``m`` LPs with ``m − 1`` rows; Clarkson's algorithm (K. L. Clarkson, "More
+output-sensitive geometric algorithms", FOCS 1994; the form used by Fukuda's polyhedral FAQ)
+tests row ``i`` only against the facets ``K`` found so far:
+
+1. an interior point ``c`` (the Chebyshev centre, one LP);
+2. ray shooting from ``c``: along a direction ``d`` the first row hit, ``argmin_{a_j·d > 0}
+   (b_j − a_j·c) / (a_j·d)``, is a facet when the minimum is attained once. The normals
+   ``d = a_i`` certify most facets with one matrix product, no LP;
+3. for each row ``i`` still undecided: ``x* = argmax {a_i·x : x ∈ K ∩ box}`` (the box only
+   keeps the LP bounded; it contains ``P``). If ``a_i·x* ≤ b_i + tol`` the row is redundant
+   (redundant for ``K ⊆ rows``, hence for all); otherwise the ray from ``c`` to ``x*`` leaves
+   ``P`` through a facet ``f``, which joins ``K``, and row ``i`` is tested again (at most once
+   per facet found).
+
+So the number of LPs is ``m + (number of facets)``, each with at most ``|K| + n`` rows.
+
+Soundness: a row is dropped only on an LP optimum ``≤ b_i + tol`` over a *subset* of the rows,
+so the result can exceed ``P`` by at most ``tol`` along a dropped normal; keeping a redundant
+row (a tie in the ray shooting) changes nothing. An LP failure keeps the row (and raises
+nothing): the result is then still the same set, only not minimal.
+
+Measured against the vertex route of :func:`stmpc.geometry.ops.remove_redundancy` (cdd's
+``h_to_v`` + incidence): see ``docs/DESIGN.md`` ("Set representation at scale").
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from stmpc.geometry.lp import solve_lp
+
+
+def _first_hit(A: np.ndarray, b: np.ndarray, c: np.ndarray, D: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """For each ray ``c + s d`` (rows ``d`` of ``D``) the row hit first and whether the hit is
+    unique (``(k,)`` indices, ``(k,)`` booleans; index ``-1`` when no row lies ahead)."""
+    slack = b - A @ c  # > 0 for an interior c
+    speed = D @ A.T  # (k, m)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.where(speed > 1e-12, slack[None, :] / speed, np.inf)
+    first = np.argmin(s, axis=1)
+    best = s[np.arange(len(D)), first]
+    ahead = np.isfinite(best)
+    scale = np.maximum(np.abs(best), 1e-12)
+    ties = (s <= best[:, None] + 1e-9 * scale[:, None]).sum(axis=1)
+    return np.where(ahead, first, -1), ahead & (ties == 1)
+
+
+def nonredundant_rows(A: np.ndarray, b: np.ndarray, centre: np.ndarray, lower: np.ndarray,
+                      upper: np.ndarray, tol: float = 1e-9) -> np.ndarray:
+    """Boolean mask of the rows of ``{x : A x ≤ b}`` (unit rows, distinct normals) that are
+    facets, by Clarkson's algorithm (module docstring).
+
+    ``centre`` must be an interior point (``A c < b``), ``[lower, upper]`` a box containing the
+    polytope (it bounds the LPs). Shapes: ``A`` ``(m, n)``, ``b`` ``(m,)``, the rest ``(n,)``.
+    """
+    m, n = A.shape
+    facet = np.zeros(m, dtype=bool)
+    decided = np.zeros(m, dtype=bool)
+    hit, unique = _first_hit(A, b, centre, A)
+    facet[hit[unique]] = True
+    decided |= facet
+    bounds = list(zip(lower, upper, strict=True))
+    for i in range(m):
+        if decided[i]:
+            continue
+        for _ in range(m):
+            K = np.flatnonzero(facet)
+            res = solve_lp(-A[i], A[K], b[K], bounds=bounds)
+            if res.status != "optimal":  # keep the row: same set, maybe not minimal
+                facet[i] = True
+                break
+            x = res.x
+            if A[i] @ x <= b[i] + tol:
+                break  # redundant
+            f, ok = _first_hit(A, b, centre, (x - centre)[None])
+            f, ok = int(f[0]), bool(ok[0])
+            if f < 0 or f == i or not ok or facet[f]:
+                facet[i] = True  # i itself, or a tie: keeping i is always safe
+                break
+            facet[f] = True
+            decided[f] = True
+        decided[i] = True
+    return facet

@@ -1,0 +1,99 @@
+"""LP redundancy removal (Clarkson) and product (block) structure, against independent oracles.
+
+The LP route must keep exactly the facets Qhull finds (never drop a facet: that would enlarge the
+set); the block routes must give the same set as the undivided computation.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from geometry_oracle import qhull_hull, qhull_vertices, random_polytope
+
+from stmpc.geometry import ops, product
+from stmpc.geometry.polytope import HPolytope
+
+
+def same_set(P: HPolytope, Q: HPolytope, tol: float = 1e-7) -> bool:
+    return ops.is_subset(P, Q, tol) and ops.is_subset(Q, P, tol)
+
+
+@pytest.mark.parametrize("n", [2, 3, 4, 5, 6])
+@pytest.mark.parametrize("seed", range(4))
+def test_lp_redundancy_keeps_exactly_the_qhull_facets(n, seed):
+    rng = np.random.default_rng(seed)
+    P, centre, _ = random_polytope(rng, n, m=4 * n)
+    # redundant rows: shifted copies of random rows, and a far oblique row
+    extra = P.A[:3]
+    P = HPolytope(np.vstack([P.A, extra, np.ones(n)]),
+                  np.concatenate([P.b, P.b[:3] + 0.5, [1e3]]))
+    R = ops.remove_redundancy(P, method="lp")
+    V = qhull_vertices(P, centre)
+    Ah, bh = qhull_hull(V)
+    Ah, bh = Ah / np.linalg.norm(Ah, axis=1)[:, None], bh / np.linalg.norm(Ah, axis=1)
+    # every Qhull facet is one row of R, and every row of R is a facet
+    for a, beta in zip(R.A, R.b, strict=True):
+        assert np.any(np.all(np.abs(Ah - a) < 1e-6, axis=1) & (np.abs(bh - beta) < 1e-6))
+    distinct = {tuple(np.round(np.r_[a, beta], 5)) for a, beta in zip(Ah, bh, strict=True)}
+    assert R.n_constraints == len(distinct)
+
+
+def test_lp_redundancy_of_an_empty_and_a_flat_set():
+    n = 5
+    box = HPolytope.box(np.zeros(n), np.ones(n))
+    empty = HPolytope(np.vstack([box.A, -np.eye(n)[:1]]), np.append(box.b, -2.0))
+    assert ops.is_empty(ops.remove_redundancy(empty, method="lp"))
+    flat = HPolytope(np.vstack([box.A, np.eye(n)[:1]]), np.append(box.b, 0.0))
+    R = ops.remove_redundancy(flat, method="lp")
+    assert same_set(R, flat)
+
+
+def test_row_blocks_find_the_factors():
+    A = np.array([[1.0, 0, 1, 0, 0], [0, 1, 0, 0, 0], [0, 0, 1, 0, 0], [0, 0, 0, 1, 1]])
+    blocks = sorted(tuple(b) for b in product.row_blocks(A))
+    assert blocks == [(0, 2), (1,), (3, 4)]
+
+
+def test_product_reduction_equals_the_whole_reduction():
+    rng = np.random.default_rng(3)
+    P1, _, _ = random_polytope(rng, 2)
+    P2, _, _ = random_polytope(rng, 3)
+    A = np.zeros((P1.n_constraints + P2.n_constraints, 5))
+    A[:P1.n_constraints, :2] = P1.A
+    A[P1.n_constraints:, 2:] = P2.A
+    P = HPolytope(A, np.concatenate([P1.b, P2.b]))
+    R = ops.remove_redundancy(P)  # block route
+    whole = ops.remove_redundancy(P, method="vertices")
+    assert R.n_constraints == whole.n_constraints
+    assert same_set(R, whole)
+    assert R.vertices is not None and len(R.vertices) == len(whole.vertices)
+
+
+def _double_integrators(k: int, dt: float = 0.5):
+    A = np.kron(np.eye(k), [[1.0, dt], [0.0, 1.0]])
+    B = np.kron(np.eye(k), [[dt * dt / 2], [dt]])
+    return A, B
+
+
+def test_block_preimage_equals_the_lifted_projection():
+    rng = np.random.default_rng(5)
+    A, B = _double_integrators(2)
+    S = HPolytope.box([-1, -1, -1, -1], [1, 1, 1, 1])
+    P2, _, _ = random_polytope(rng, 2, scale=0.5)
+    rows = np.zeros((P2.n_constraints, 4))
+    rows[:, [2, 3]] = P2.A  # a polygon in (p2, v2): still one row per block
+    S = HPolytope(np.vstack([S.A, rows]), np.concatenate([S.b, P2.b]))
+    U = HPolytope.box([-1, -1], [1, 1])
+    W = HPolytope.box(-0.02 * np.ones(4), 0.02 * np.ones(4))
+    blocked = ops.preimage_robust(S, A, B, U, W)
+    target = ops.pontryagin_difference(S, W)
+    lifted = HPolytope(np.vstack([np.hstack([target.A @ A, target.A @ B]),
+                                  np.hstack([np.zeros((4, 4)), U.A])]),
+                       np.concatenate([target.b, U.b]))
+    exact = ops.project(lifted, 4)
+    assert same_set(blocked, exact, 1e-6)
+    # and points sampled just outside are rejected
+    for _ in range(200):
+        x = rng.uniform(-3, 3, size=4)
+        if not exact.contains(x, 1e-6):
+            assert not blocked.contains(x, -1e-6) or exact.contains(x, 1e-4)
