@@ -388,7 +388,10 @@ def remove_redundancy(P: HPolytope, tol: float = TOL, method: str = "auto") -> H
     if V is None:
         points, rays, lines = cdd_adapter.h_to_v(A, b)
         if len(rays) or len(lines):
-            A2, b2 = cdd_adapter.canonical_h(A, b)
+            try:
+                A2, b2 = cdd_adapter.canonical_h(A, b)
+            except SolverError:  # cdd's LPs cycled: Clarkson's algorithm on HiGHS instead
+                return _redundancy_by_lp(A, b, tol)
             A2, b2, empty = unit_rows(HPolytope(A2, b2), tol)
             return HPolytope.empty(n) if empty else HPolytope(A2, b2)
         V = _dedupe_points(points, tol)
@@ -683,7 +686,14 @@ def project(P: HPolytope, keep: int, tol: float = TOL) -> HPolytope:
                 return HPolytope.empty(keep)
             return from_vertices(points[:, :keep], tol)
     A2, b2 = cdd_adapter.eliminate(A, b, list(range(keep, n)))
-    A2, b2 = cdd_adapter.canonical_h(A2, b2)
+    try:
+        A2, b2 = cdd_adapter.canonical_h(A2, b2)
+    except SolverError:  # cdd's LPs cycled: the same set, reduced by HiGHS LPs instead
+        A2, b2, empty = unit_rows(HPolytope(A2, b2), tol)
+        if empty:
+            return HPolytope.empty(keep)
+        R = remove_redundancy(HPolytope(A2, b2), tol, method="lp")
+        A2, b2 = R.A, R.b
     A2, b2, empty = unit_rows(HPolytope(A2, b2), tol)
     return HPolytope.empty(keep) if empty else HPolytope(A2, b2)
 

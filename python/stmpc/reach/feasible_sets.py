@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from stmpc.geometry import ops
+from stmpc.geometry import approx, ops
 from stmpc.geometry.polytope import HPolytope
 from stmpc.reach.task_geometry import TaskGeometry
 
@@ -42,7 +42,13 @@ CACHE_FORMAT = 1
 #: Version of :func:`compute_feasible_sets`' output, part of the cache file name: bump it whenever
 #: a change to the recursion changes the sets it returns, so that no entry computed by an older
 #: version is loaded.
-SETS_ALGORITHM = 2
+SETS_ALGORITHM = 3
+
+#: Size knob of the feasible sets: a robust pre-image with more than ``MAX_ROWS_PER_DIM · n``
+#: rows is replaced by an inner approximation with at most that many (plus ``2n`` box rows),
+#: :func:`stmpc.geometry.approx.inner_reduce`. Sound (inner, DESIGN.md §3.1); it never acts on
+#: the drone or the planar scenario (at most 12 and 31 rows, against 32 and 64).
+MAX_ROWS_PER_DIM = 16
 
 
 @dataclass
@@ -105,10 +111,14 @@ class FeasibleSets:
                    float(data.get("compute_time", 0.0)))
 
 
-def compute_feasible_sets(scenario, progress: Callable[[int], None] | None = None) -> FeasibleSets:
+def compute_feasible_sets(scenario, progress: Callable[[int], None] | None = None,
+                          max_rows: int | None = None) -> FeasibleSets:
     """The backward recursion for ``scenario`` (:class:`~stmpc.experiments.scenario.Scenario`).
 
-    ``progress(t)`` is called after each instant is done (``T`` down to ``0``).
+    ``progress(t)`` is called after each instant is done (``T`` down to ``0``). ``max_rows``:
+    the size knob (default ``MAX_ROWS_PER_DIM · n``; ``0`` keeps every pre-image exact).
+    ``stats`` counts the pre-images, the polytopes, the pre-images reduced by the knob and the
+    smallest shrink factor used (``1``: none).
     """
     start = time.perf_counter()
     form = scenario.normal_form
@@ -118,6 +128,8 @@ def compute_feasible_sets(scenario, progress: Callable[[int], None] | None = Non
     members: dict[tuple[int, frozenset[int]], tuple[HPolytope, ...]] = {}
     preimages: dict[tuple[int, frozenset[int]], list[HPolytope]] = {}
     n_rpre = 0
+    limit = MAX_ROWS_PER_DIM * form.dim if max_rows is None else max_rows
+    reduced: list[float] = []
 
     def preimages_of(t: int, indices: frozenset[int]) -> list[HPolytope]:
         nonlocal n_rpre
@@ -127,11 +139,16 @@ def compute_feasible_sets(scenario, progress: Callable[[int], None] | None = Non
             for S in members.get(key, ()):
                 pre = ops.preimage_robust(S, system.A, system.B, U, W)
                 n_rpre += 1
+                if limit and pre.n_constraints > limit:
+                    reduction = approx.inner_reduce(pre, limit)
+                    reduced.append(reduction.shrink)
+                    pre = reduction.polytope
                 if ops.has_interior(pre):
                     out.append(pre)
             preimages[key] = out
         return preimages[key]
 
+    bar = None
     for t in range(T, -1, -1):
         computed: dict[frozenset[int], list[HPolytope]] = {}
         for indices in form.remaining_sets(t):
@@ -161,10 +178,41 @@ def compute_feasible_sets(scenario, progress: Callable[[int], None] | None = Non
                 members[(t, indices)] = tuple(kept)
         if progress is not None:
             progress(t)
+        bar = _terminal_progress(bar, start, T, t)
+    if bar is not None:
+        bar.close()
     elapsed = time.perf_counter() - start
     sets = FeasibleSets(T, members, scenario.model_hash(), elapsed)
-    sets.stats = {"preimages": float(n_rpre), "polytopes": float(sets.n_polytopes)}
+    sets.stats = {"preimages": float(n_rpre), "polytopes": float(sets.n_polytopes),
+                  "reduced": float(len(reduced)), "min_shrink": min(reduced, default=1.0)}
     return sets
+
+
+#: Seconds after which a feasible-set computation shows a progress bar on a terminal.
+PROGRESS_AFTER = 1.0
+
+
+def _terminal_progress(bar, start: float, horizon: int, t: int):
+    """A ``tqdm`` bar on stderr once the computation has run :data:`PROGRESS_AFTER` s, only
+    when stderr is a terminal (never in pipes, logs or tests); returns the bar (or ``None``)."""
+    if bar is None:
+        if time.perf_counter() - start < PROGRESS_AFTER or not _stderr_is_terminal():
+            return None
+        from tqdm import tqdm
+
+        bar = tqdm(total=horizon + 1, desc="feasible sets", unit="instant", leave=False)
+        bar.update(horizon - t)
+    bar.update(1)
+    return bar
+
+
+def _stderr_is_terminal() -> bool:
+    import sys
+
+    try:
+        return sys.stderr.isatty()
+    except (AttributeError, ValueError):
+        return False
 
 
 def prune_contained(polytopes: list[HPolytope]) -> list[HPolytope]:
