@@ -234,8 +234,10 @@ def _chain_dict(n: int, coupled: bool, horizon: int = 15) -> dict:
     }
 
 
-#: Targets of the sub-task family, visited in this order (boxes of side 2 on the planar arena).
-_TARGETS = ((4, 4), (8, 2), (8, 8), (2, 8), (6, 6), (10, 6), (4, 10), (0, 4))
+def _target(k: int) -> tuple[float, float]:
+    """Centre of the k-th target of the sub-task family: a zigzag to the right, 1.2 apart in
+    x (boxes of side 2, reachable one after the other within a window of 3 steps)."""
+    return 1.5 + 1.2 * k, 2.0 if k % 2 == 0 else 3.5
 
 
 def _planar_dict(N: int, horizon: int) -> dict:
@@ -243,9 +245,9 @@ def _planar_dict(N: int, horizon: int) -> dict:
     width = horizon // max(N, 1)
     parts = []
     for k in range(N):
-        cx, cy = _TARGETS[k % len(_TARGETS)]
-        a, b = k * width + max(1, width // 3), (k + 1) * width
-        parts.append(f"F[{a},{b}] (px in [{cx - 1},{cx + 1}] & py in [{cy - 1},{cy + 1}])")
+        cx, cy = _target(k)
+        a, b = k * width + 1, (k + 1) * width
+        parts.append(f"F[{a},{b}] (px in [{cx - 1:g},{cx + 1:g}] & py in [{cy - 1:g},{cy + 1:g}])")
     parts.append(f"G[0,{horizon}] (px in [-1,11] & py in [-1,11])")
     return {
         "name": f"planar-N{N}-T{horizon}",

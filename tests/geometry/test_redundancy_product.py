@@ -97,3 +97,22 @@ def test_block_preimage_equals_the_lifted_projection():
         x = rng.uniform(-3, 3, size=4)
         if not exact.contains(x, 1e-6):
             assert not blocked.contains(x, -1e-6) or exact.contains(x, 1e-4)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_overlap_certificate_agrees_with_the_chebyshev_lp(seed):
+    rng = np.random.default_rng(seed)
+    n = 2 + seed % 3
+    P, centre, _ = random_polytope(rng, n)
+    P = ops.with_vertices(P)
+    decided = 0
+    for shift in np.linspace(0.0, 6.0, 13):
+        d = rng.normal(size=n)
+        d /= np.linalg.norm(d)
+        Q = HPolytope(P.A, P.b + P.A @ (shift * d))  # a translate, no cached vertices
+        answer = ops.overlap_certificate(P, Q)
+        truth = ops.has_interior(ops.intersection(HPolytope(P.A, P.b), Q))
+        if answer is not None:
+            decided += 1
+            assert answer == truth
+    assert decided > 0

@@ -173,6 +173,32 @@ def has_interior(P: HPolytope, tol: float = TOL) -> bool:
     return chebyshev_ball(P, tol)[1] > tol
 
 
+def overlap_certificate(P: HPolytope, Q: HPolytope, tol: float = TOL) -> bool | None:
+    """Whether ``P ∩ Q`` has interior, decided without an LP from cached vertices, or ``None``.
+
+    ``False`` when a row of one operand has every vertex of the other on its far side (within
+    ``tol``): the intersection then lies in a slab of width ``tol``. ``True`` when a vertex of a
+    full-dimensional operand (cached vertices, more than ``n``, spanning ``Rⁿ``) lies in the
+    interior of the other by more than ``tol``: every neighbourhood of a vertex of a
+    full-dimensional polytope holds interior points of it, so a small ball lies in both.
+    ``None`` (undecided: use an LP) otherwise.
+    """
+    for X, Y in ((P, Q), (Q, P)):
+        V = X.vertices
+        if V is None or len(V) == 0 or Y.n_constraints == 0:
+            continue
+        A, b, empty = unit_rows(Y, tol)
+        if empty:
+            return False
+        slack = V @ A.T - b
+        if np.any(slack.min(axis=0) >= -tol):
+            return False
+        if len(V) > X.dim and np.any(slack.max(axis=1) < -tol) and \
+                affine_frame(V, tol)[1].shape[1] == X.dim:
+            return True
+    return None
+
+
 def contains_point(P: HPolytope, x: np.ndarray, tol: float = TOL) -> np.ndarray | bool:
     """Whether ``A_i x ≤ b_i + tol‖A_i‖`` for all rows; ``x`` is ``(n,)`` or ``(k, n)``."""
     A, b, empty = unit_rows(P, tol)
@@ -525,6 +551,12 @@ def minkowski_sum(P: HPolytope, Q: HPolytope, tol: float = TOL) -> HPolytope:
         if box is not None and X.dim <= 8:
             AX, bX, _ = unit_rows(X, tol)
             extended = _box_sum_by_segments(AX, bX, VX, *box, tol)
+            if extended is None and X.vertices is None:
+                # typically redundant rows (a piece cut by a cell): drop them using the
+                # vertices just enumerated (incidences, no LP) and try again before a hull
+                Xr = remove_redundancy(HPolytope(AX, bX, vertices=VX), tol)
+                if Xr.vertices is not None and len(Xr.vertices) > X.dim:
+                    extended = _box_sum_by_segments(Xr.A, Xr.b, Xr.vertices, *box, tol)
             if extended is not None:
                 A, b, V = extended
                 return HPolytope(A, b, vertices=V)

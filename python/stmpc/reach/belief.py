@@ -58,7 +58,8 @@ def predict(belief: Sequence[Piece], t: int, u: np.ndarray, backend: SetBackend,
         if piece.point is not None:
             outcome = form.update(piece.indices, piece.point, t)
             centre = A @ piece.point + B @ np.asarray(u, dtype=float).reshape(-1)
-            out.append(Piece(HPolytope(W.A, W.b + W.A @ centre), outcome))
+            corners = None if W.vertices is None else W.vertices + centre
+            out.append(Piece(HPolytope(W.A, W.b + W.A @ centre, vertices=corners), outcome))
             continue
         cells = geometry.update_cells(piece.indices, t)
         if len(cells) == 1 and cells[0].polytope.n_constraints == 0:

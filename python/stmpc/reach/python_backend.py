@@ -54,7 +54,10 @@ class PythonBackend:
                     out.append(None)
                     continue
             part = ops.intersection(piece, cell)
-            out.append(part if ops.has_interior(part, tol=self.tol) else None)
+            certain = ops.overlap_certificate(piece, cell, self.tol)
+            if certain is None:
+                certain = ops.has_interior(part, tol=self.tol)
+            out.append(part if certain else None)
         return out
 
     def has_interior(self, piece: HPolytope) -> bool:

@@ -17,6 +17,7 @@ from itertools import combinations
 import numpy as np
 
 from stmpc.errors import SolverError
+from stmpc.geometry import ops
 from stmpc.reach.backend import SetBackend
 from stmpc.reach.belief import Belief, Piece, predict
 from stmpc.reach.feasible_sets import FeasibleSets
@@ -71,8 +72,11 @@ def is_determinate(belief: Sequence[Piece], t: int, context: TriggerContext) -> 
     for first, second in combinations(belief, 2):
         if first.indices == second.indices:
             continue
+        certain = ops.overlap_certificate(first.polytope, second.polytope)
+        if certain is False:
+            continue
         overlap = backend.intersection(first.polytope, second.polytope)
-        if not backend.has_interior(overlap):
+        if certain is None and not backend.has_interior(overlap):
             continue
         for cell_a in geometry.update_cells(first.indices, t):
             for cell_b in geometry.update_cells(second.indices, t):
