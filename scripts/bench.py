@@ -196,7 +196,7 @@ def _chain_dict(n: int, coupled: bool, horizon: int = 15) -> dict:
     if coupled:
         from scipy.signal import cont2discrete
 
-        k_s, c_d = 1.0, 0.2  # spring and damper between neighbours (and to the wall)
+        k_s, c_d = 0.25, 0.1  # spring and damper between neighbours (and to the wall)
         K = np.zeros((d, d))
         for i in range(d):
             K[i, i] = 2.0 if i < d - 1 else 1.0
@@ -218,7 +218,7 @@ def _chain_dict(n: int, coupled: bool, horizon: int = 15) -> dict:
     for name in names:
         lower.append(-2.0 if name[0] == "p" else -3.0)
         upper.append(12.0 if name[0] == "p" else 3.0)
-    lo_t, hi_t = (3.0, 5.0) if coupled else (4.0, 6.0)
+    lo_t, hi_t = (2.0, 4.0) if coupled else (4.0, 6.0)
     spec = (f"F[0,{horizon * 2 // 3}] ({_box_text(pos, lo_t, hi_t)}) & "
             f"G[0,{horizon}] ({_box_text(pos, -1.0, 11.0)})")
     return {

@@ -12,12 +12,18 @@ enumeration takes seconds each. :func:`inner_reduce` caps the number of rows.
 2. Greedy template: rows of ``P`` are added to ``Q₀`` in rounds, each round the ones that
    ``Q₀`` violates most, relative to their distance from ``c``:
    ``(h_{Q₀}(p_j) − q_j) / (q_j − p_j·c)``; ``Q₀ ⊇ P`` throughout (its rows are valid for ``P``).
-3. Shrink about ``c``: ``Q = c + λ (Q₀ − c)`` with
-   ``λ = min_j (q_j − p_j·c) / (h_{Q₀}(p_j) − p_j·c)`` over the rows ``p_j·x ≤ q_j`` of ``P``
-   (and ``λ ≤ 1``). Then ``h_Q(p_j) = p_j·c + λ (h_{Q₀}(p_j) − p_j·c) ≤ q_j`` for every row,
-   i.e. ``Q ⊆ P`` — exact up to the accuracy of the support values ``h_{Q₀}`` (vertices of
-   ``Q₀`` by cdd in low dimension, LPs above), to which a relative margin of ``1e-7`` is
-   added.
+3. The largest homothet of ``Q₀`` in ``P``: ``Q = y + λ Q₀`` with ``(y, λ)`` from one LP,
+   ``max λ  s.t.  p_j·y + λ h_{Q₀}(p_j) ≤ q_j`` for every row ``p_j·x ≤ q_j`` of ``P``
+   (``0 ≤ λ ≤ 1``). Since ``h_Q(p_j) = p_j·y + λ h_{Q₀}(p_j)``, this is exactly ``Q ⊆ P`` —
+   up to the accuracy of the support values ``h_{Q₀}`` (vertices of ``Q₀`` by cdd in low
+   dimension, LPs above), against which a relative margin of ``1e-7`` is kept. The shrink
+   about the Chebyshev centre ``c``, ``c + λ(Q₀ − c) = (1 − λ)c + λQ₀``, is a feasible point
+   of this LP, so the homothet is never smaller; it is the fallback when the LP fails.
+
+Measured on the coupled chain (``scripts/bench.py --section scaling``, n = 4, ``k = 32``): the
+greedy template needs about four rounds — with two, the pre-images shrink to nothing within a
+few steps (4 polytopes, ``x₀`` outside the sets); with four or more the sets keep ``x₀`` and
+the closed loop satisfies the task. Its cost is one vertex enumeration of ``Q₀`` per round.
 
 The knob ``k`` trades size for the loss ``1 − λ`` (reported in :class:`Reduction`). The test
 ``tests/geometry/test_approx.py`` samples points of ``Q`` and checks them in ``P``
@@ -31,7 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from stmpc.geometry import ops
-from stmpc.geometry.lp import maximize_many
+from stmpc.geometry.lp import maximize_many, solve_lp
 from stmpc.geometry.polytope import HPolytope
 
 #: Relative safety margin on the shrink factor (support values from LPs or cdd are rounded).
@@ -61,7 +67,7 @@ def _support(Q: HPolytope, D: np.ndarray) -> np.ndarray:
     return values
 
 
-def inner_reduce(P: HPolytope, max_rows: int, rounds: int = 8) -> Reduction:
+def inner_reduce(P: HPolytope, max_rows: int, rounds: int = 4) -> Reduction:
     """An inner approximation ``Q ⊆ P`` with at most ``max_rows + 2n`` rows (module docstring).
 
     ``P`` must be bounded and full-dimensional; a ``P`` with at most ``max_rows`` rows is
@@ -94,9 +100,31 @@ def inner_reduce(P: HPolytope, max_rows: int, rounds: int = 8) -> Reduction:
         chosen[add] = True
         TA, Tb = np.vstack([TA, A[add]]), np.concatenate([Tb, b[add]])
         h = _support(HPolytope(TA, Tb), A)
+    return _largest_homothet(A, b, TA, Tb, h, c)
+
+
+def _largest_homothet(A: np.ndarray, b: np.ndarray, TA: np.ndarray, Tb: np.ndarray,
+                      h: np.ndarray, c: np.ndarray) -> Reduction:
+    """The largest ``y + λ Q₀ ⊆ P`` (``Q₀ = {TA x ≤ Tb}``, ``P = {A x ≤ b}``, ``h = h_{Q₀}(A)``).
+
+    ``h_{y + λQ₀}(a_j) = a_j·y + λ h_j``, so ``y + λ Q₀ ⊆ P`` iff ``a_j·y + λ h_j ≤ b_j`` for
+    every row: one LP in ``(y, λ)``, maximising ``λ ≤ 1`` with a margin of ``MARGIN·(1 + |b_j|)``.
+    If the LP fails, the shrink about ``c`` (an interior point of ``P``) is used instead.
+    """
+    n = A.shape[1]
+    finite = np.isfinite(h)
+    if finite.all():
+        cost = np.zeros(n + 1)
+        cost[-1] = -1.0
+        G = np.hstack([A, h[:, None]])
+        res = solve_lp(cost, G, b - MARGIN * (1.0 + np.abs(b)),
+                       bounds=[(None, None)] * n + [(0.0, 1.0)])
+        if res.ok and res.x[-1] > 0.0:
+            y, lam = res.x[:n], float(res.x[-1])
+            return Reduction(HPolytope(TA, lam * Tb + TA @ y), lam)
+    depth = b - A @ c
     reach = h - A @ c
     with np.errstate(divide="ignore", invalid="ignore"):
         ratios = np.where(reach > depth, depth / reach, 1.0)
     lam = float(min(1.0, ratios.min())) * (1.0 - MARGIN)
-    Qb = TA @ c + lam * (Tb - TA @ c)
-    return Reduction(HPolytope(TA, Qb), lam)
+    return Reduction(HPolytope(TA, TA @ c + lam * (Tb - TA @ c)), lam)
