@@ -100,7 +100,11 @@ def affine_frame(V: np.ndarray, tol: float = TOL) -> tuple[np.ndarray, np.ndarra
     C = V - x0
     if len(V) <= 1:
         return x0, np.zeros((V.shape[1], 0))
-    _, _, Wt = np.linalg.svd(C, full_matrices=False)
+    if len(V) > 8 * V.shape[1]:  # many points: principal axes from the n×n scatter matrix
+        _, vecs = np.linalg.eigh(C.T @ C)
+        Wt = vecs[:, ::-1].T
+    else:
+        _, _, Wt = np.linalg.svd(C, full_matrices=False)
     proj = C @ Wt.T
     widths = proj.max(axis=0) - proj.min(axis=0)
     return x0, Wt[widths > tol].T

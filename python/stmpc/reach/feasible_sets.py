@@ -50,6 +50,12 @@ SETS_ALGORITHM = 3
 #: the drone or the planar scenario (at most 12 and 31 rows, against 32 and 64).
 MAX_ROWS_PER_DIM = 16
 
+#: Second size knob: at most this many members per ``(t, I)`` (the largest by bounding-box
+#: volume; dropping members is an inner approximation). Disjunctions (an obstacle's
+#: complement) multiply the members at every step; the drone and the planar scenario never
+#: reach it.
+MAX_MEMBERS = 24
+
 
 @dataclass
 class FeasibleSets:
@@ -112,11 +118,14 @@ class FeasibleSets:
 
 
 def compute_feasible_sets(scenario, progress: Callable[[int], None] | None = None,
-                          max_rows: int | None = None) -> FeasibleSets:
+                          max_rows: int | None = None, max_members: int | None = None
+                          ) -> FeasibleSets:
     """The backward recursion for ``scenario`` (:class:`~stmpc.experiments.scenario.Scenario`).
 
     ``progress(t)`` is called after each instant is done (``T`` down to ``0``). ``max_rows``:
     the size knob (default ``MAX_ROWS_PER_DIM · n``; ``0`` keeps every pre-image exact).
+    ``max_members``: at most this many members per ``(t, I)``, the largest kept
+    (:func:`keep_largest`; default :data:`MAX_MEMBERS`, ``0``: no limit).
     ``stats`` counts the pre-images, the polytopes, the pre-images reduced by the knob and the
     smallest shrink factor used (``1``: none).
     """
@@ -129,6 +138,7 @@ def compute_feasible_sets(scenario, progress: Callable[[int], None] | None = Non
     preimages: dict[tuple[int, frozenset[int]], list[HPolytope]] = {}
     n_rpre = 0
     limit = MAX_ROWS_PER_DIM * form.dim if max_rows is None else max_rows
+    member_limit = MAX_MEMBERS if max_members is None else max_members
     reduced: list[float] = []
 
     def preimages_of(t: int, indices: frozenset[int]) -> list[HPolytope]:
@@ -173,7 +183,7 @@ def compute_feasible_sets(scenario, progress: Callable[[int], None] | None = Non
         # Monotone closure: whoever can complete I can complete any J ⊆ I.
         for indices, candidates in computed.items():
             extra = [p for bigger, ps in computed.items() if bigger > indices for p in ps]
-            kept = prune_contained(candidates + extra)
+            kept = keep_largest(prune_contained(candidates + extra), member_limit)
             if kept:
                 members[(t, indices)] = tuple(kept)
         if progress is not None:
@@ -215,15 +225,52 @@ def _stderr_is_terminal() -> bool:
         return False
 
 
+def _boxes(polytopes: list[HPolytope]) -> tuple[np.ndarray, np.ndarray]:
+    """Bounding boxes ``(lower, upper)``, shape ``(k, n)`` each (cached vertices or LPs)."""
+    lower, upper = [], []
+    for p in polytopes:
+        if p.vertices is not None and len(p.vertices):
+            lower.append(p.vertices.min(axis=0))
+            upper.append(p.vertices.max(axis=0))
+        else:
+            lo, hi = ops.bounding_box(p)
+            lower.append(lo)
+            upper.append(hi)
+    return np.array(lower), np.array(upper)
+
+
+def keep_largest(polytopes: list[HPolytope], limit: int) -> list[HPolytope]:
+    """At most ``limit`` members: the ones with the largest bounding-box volume.
+
+    Dropping members of a union shrinks it, so this is a sound *inner* approximation of the
+    union (DESIGN.md §3.1); the size knob :data:`MAX_MEMBERS` of the recursion.
+    """
+    if limit <= 0 or len(polytopes) <= limit:
+        return polytopes
+    lower, upper = _boxes(polytopes)
+    volume = np.sum(np.log(np.maximum(upper - lower, 1e-12)), axis=1)
+    order = np.sort(np.argsort(-volume, kind="stable")[:limit])
+    return [polytopes[i] for i in order]
+
+
 def prune_contained(polytopes: list[HPolytope]) -> list[HPolytope]:
     """Drop every polytope contained in another of the list (the union is unchanged).
 
-    Of two equal polytopes the first is kept.
+    Of two equal polytopes the first is kept. Pairs whose bounding boxes are not nested are
+    skipped before the exact test (a necessary condition, so nothing is pruned wrongly).
     """
+    if len(polytopes) > 8:
+        lower, upper = _boxes(polytopes)
+        slack = 1e-7
+        nested = np.all(lower[:, None, :] >= lower[None, :, :] - slack, axis=2) & \
+            np.all(upper[:, None, :] <= upper[None, :, :] + slack, axis=2)
+    else:
+        nested = np.ones((len(polytopes), len(polytopes)), dtype=bool)
     kept: list[HPolytope] = []
     for k, p in enumerate(polytopes):
         dominated = False
-        for j, q in enumerate(polytopes):
+        for j in np.flatnonzero(nested[k]):
+            q = polytopes[j]
             if j == k:
                 continue
             if ops.is_subset(p, q) and (j < k or not ops.is_subset(q, p)):
