@@ -285,9 +285,13 @@ def scaling_instance(family: str, value: int, runs: int) -> dict:
     scenario = scenario_from_dict(scaling_scenario(family, value), f"<{family} {value}>")
     start = time.perf_counter()
     sets = compute_feasible_sets(scenario)
-    out = {"sets": time.perf_counter() - start, "polytopes": sets.n_polytopes}
+    out = {"sets": time.perf_counter() - start, "polytopes": sets.n_polytopes,
+           "reduced": sets.stats.get("reduced", 0.0)}
     if runs <= 0:
         return out
+    import json
+
+    print(json.dumps(out), flush=True)  # the sets' figures survive a timeout of the runs
     controller = SelfTriggeredController(scenario, feasible_sets=sets)
     results = [controller.run(RunOptions("uniform", seed)) for seed in range(runs)]
     trigger = [s for r in results for s in r.trigger_compute]
@@ -310,7 +314,11 @@ def _run_child(family: str, value: int, runs: int, timeout: float) -> dict:
     env["PYTHONPATH"] = str(ROOT / "python") + os.pathsep + env.get("PYTHONPATH", "")
     try:
         done = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env)
-    except subprocess.TimeoutExpired:
+    except subprocess.TimeoutExpired as exc:
+        partial = exc.stdout.decode() if isinstance(exc.stdout, bytes) else (exc.stdout or "")
+        lines = [line for line in partial.splitlines() if line.startswith("{")]
+        if lines:  # the sets were done; the closed-loop runs were not
+            return {**json.loads(lines[-1]), "note": f"runs killed after {timeout:g} s"}
         return {"error": f"killed after {timeout:g} s"}
     if done.returncode != 0:
         last = (done.stderr.strip().splitlines() or ["?"])[-1]
@@ -355,8 +363,12 @@ def bench_scaling(args: argparse.Namespace) -> int:
                 value = r.get(key, float("nan")) * scale
                 first.setdefault(key, value)
                 cells.append(f"{value:>{width}.3f} {value / first[key]:>6.2f}x")
+            note = r.get("note", "")
+            if r.get("reduced"):
+                note = f"{int(r['reduced'])} pre-images reduced (inner) {note}"
             print(f"{v:>4} {cells[0]} {r['polytopes']:>6d} {cells[1]} {cells[2]} "
-                  f"{r.get('tau', float('nan')):>5.2f} {r.get('sat', float('nan')):>5.2f}")
+                  f"{r.get('tau', float('nan')):>5.2f} {r.get('sat', float('nan')):>5.2f}  "
+                  f"{note}")
         ok = [(v, r) for v, r in rows if "error" not in r]
         xs = [float(v) for v, _ in ok]
         growth = [f"{key} {_growth(xs, [r.get(key, np.nan) for _, r in ok], param == 'T')}"

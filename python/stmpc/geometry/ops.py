@@ -1,10 +1,19 @@
 """Exact operations on H-polytopes ``P = {x ∈ Rⁿ : A x ≤ b}`` in any dimension (DESIGN.md §3.1).
 
 Every function is pure and exact up to floating-point rounding and the stated tolerance: no
-operation here approximates a set. LPs go through :mod:`stmpc.geometry.lp` (HiGHS), vertex
+operation here approximates a set (the sound approximations with a size knob live in
+:mod:`stmpc.geometry.approx`). LPs go through :mod:`stmpc.geometry.lp` (HiGHS), vertex
 enumeration and variable elimination through :mod:`stmpc.geometry.cdd_adapter` (pycddlib),
 hulls of point sets through :mod:`stmpc.geometry.qhull_adapter` (Qhull), and planar sets with
 known vertices take the closed forms of :mod:`stmpc.geometry.planar`.
+
+At scale (``docs/DESIGN.md``, "Set representation at scale"): vertex enumeration is used only
+where it is cheap. Above :data:`REDUNDANCY_VERTEX_DIM` dimensions redundancy is removed by
+Clarkson's LP algorithm (:mod:`stmpc.geometry.redundancy`); polytopes, dynamics and ``U``
+that split into coordinate blocks (stacked double integrators) are reduced and pre-imaged
+block by block (:mod:`stmpc.geometry.product`), so an ``n``-state product of planar systems
+costs ``n/2`` planar computations instead of one with ``∏`` vertices; overlaps are decided from
+cached vertices before a Chebyshev LP (:func:`overlap_certificate`).
 
 Conventions
 

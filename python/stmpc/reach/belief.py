@@ -6,7 +6,9 @@ split where ``update`` differs); ``refine`` keeps the piece that explains an obs
 
 Direction: *outer*. Every piece is mapped exactly (``A P ⊕ {B u} ⊕ W``) and every split is
 exact up to shared boundaries, so every state the system can reach lies in some predicted
-piece whose remaining set is the true one.
+piece whose remaining set is the true one. No size knob acts on beliefs (the inner
+approximations of :mod:`stmpc.geometry.approx` are for feasible sets only); an observed piece
+carries the corners of ``W`` (when ``W`` has them cached) so that splitting it needs no LP.
 """
 
 from __future__ import annotations

@@ -17,6 +17,13 @@ is ever taken and ``W`` enters every pre-image, so a state called safe is safe: 
 controller that observes the state at every instant and picks ``u`` keeping every successor
 inside one member of the next set completes the remaining task (closed-loop meaning,
 DESIGN.md §3.1). Witness instants of U' are never fixed in advance.
+
+Size knobs (both *inner*, so the statement above still holds; ``docs/DESIGN.md``, "Set
+representation at scale"): a pre-image with more than ``MAX_ROWS_PER_DIM · n`` rows is replaced
+by the largest homothet of a greedy template inside it
+(:func:`stmpc.geometry.approx.inner_reduce`), and at most ``MAX_MEMBERS`` members are kept per
+``(t, I)`` (the largest by bounding-box volume, :func:`keep_largest`). Neither acts on the drone
+or the planar scenario; ``stats`` reports how often they acted and the smallest shrink factor.
 """
 
 from __future__ import annotations

@@ -5,6 +5,12 @@ inputs ``u*_{t_s+k−1}``, ``k = 1, …, min(T_max, T − t_s)``. The procedure 
 ``k`` whose belief is not *safe* (some piece ``(P, I)`` with ``P ⊄ 𝔛_{t_s+k}^I``) and returns
 the last ``k`` whose belief was safe and *determinate* (pieces overlapping with nonempty
 interior give the same ``update`` there). ``τ ≥ 1`` always.
+
+Fewer LPs: whether two pieces overlap with interior is first decided from their cached
+vertices (:func:`stmpc.geometry.ops.overlap_certificate`: a separating row of one for the
+other's vertices proves "no", a vertex strictly inside the other proves "yes"); only an
+undecided pair costs a Chebyshev LP. The observed piece carries the corners of ``W``, so the
+first prediction's split needs no LP either.
 """
 
 from __future__ import annotations
