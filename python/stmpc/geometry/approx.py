@@ -15,8 +15,8 @@ enumeration takes seconds each. :func:`inner_reduce` caps the number of rows.
 3. The largest homothet of ``Q₀`` in ``P``: ``Q = y + λ Q₀`` with ``(y, λ)`` from one LP,
    ``max λ  s.t.  p_j·y + λ h_{Q₀}(p_j) ≤ q_j`` for every row ``p_j·x ≤ q_j`` of ``P``
    (``0 ≤ λ ≤ 1``). Since ``h_Q(p_j) = p_j·y + λ h_{Q₀}(p_j)``, this is exactly ``Q ⊆ P`` —
-   up to the accuracy of the support values ``h_{Q₀}`` (vertices of ``Q₀`` by cdd in low
-   dimension, LPs above), against which a relative margin of ``1e-7`` is kept. The shrink
+   up to the accuracy of the support values ``h_{Q₀}`` (vertices of ``Q₀`` by cdd up to
+   4-D, LPs above), against which a relative margin of ``1e-7`` is kept. The shrink
    about the Chebyshev centre ``c``, ``c + λ(Q₀ − c) = (1 − λ)c + λQ₀``, is a feasible point
    of this LP, so the homothet is never smaller; it is the fallback when the LP fails.
 
@@ -40,6 +40,10 @@ from stmpc.geometry import ops
 from stmpc.geometry.lp import maximize_many, solve_lp
 from stmpc.geometry.polytope import HPolytope
 
+#: Up to this dimension the template's support values come from its vertices (cdd); above,
+#: from LPs (a 6-D template of ~100 rows has too many vertices to enumerate).
+VERTEX_SUPPORT_DIM = 4
+
 #: Relative safety margin on the shrink factor (support values from LPs or cdd are rounded).
 MARGIN = 1e-7
 
@@ -55,7 +59,7 @@ class Reduction:
 
 def _support(Q: HPolytope, D: np.ndarray) -> np.ndarray:
     """``h_Q`` on the rows of ``D`` (vertices of ``Q`` in low dimension, else LPs)."""
-    if Q.dim <= 6:
+    if Q.dim <= VERTEX_SUPPORT_DIM:
         try:
             V = ops.vertices(Q)
             return (V @ D.T).max(axis=0)
