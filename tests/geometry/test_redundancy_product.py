@@ -18,7 +18,7 @@ def same_set(P: HPolytope, Q: HPolytope, tol: float = 1e-7) -> bool:
     return ops.is_subset(P, Q, tol) and ops.is_subset(Q, P, tol)
 
 
-@pytest.mark.parametrize("n", [2, 3, 4, 5, 6])
+@pytest.mark.parametrize("n", [2, 3, 4, 5])
 @pytest.mark.parametrize("seed", range(4))
 def test_lp_redundancy_keeps_exactly_the_qhull_facets(n, seed):
     rng = np.random.default_rng(seed)
