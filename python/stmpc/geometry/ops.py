@@ -1,10 +1,19 @@
 """Exact operations on H-polytopes ``P = {x ∈ Rⁿ : A x ≤ b}`` in any dimension (DESIGN.md §3.1).
 
 Every function is pure and exact up to floating-point rounding and the stated tolerance: no
-operation here approximates a set. LPs go through :mod:`stmpc.geometry.lp` (HiGHS), vertex
+operation here approximates a set (the sound approximations with a size knob live in
+:mod:`stmpc.geometry.approx`). LPs go through :mod:`stmpc.geometry.lp` (HiGHS), vertex
 enumeration and variable elimination through :mod:`stmpc.geometry.cdd_adapter` (pycddlib),
 hulls of point sets through :mod:`stmpc.geometry.qhull_adapter` (Qhull), and planar sets with
 known vertices take the closed forms of :mod:`stmpc.geometry.planar`.
+
+At scale (``docs/DESIGN.md``, "Set representation at scale"): vertex enumeration is used only
+where it is cheap. Above :data:`REDUNDANCY_VERTEX_DIM` dimensions redundancy is removed by
+Clarkson's LP algorithm (:mod:`stmpc.geometry.redundancy`); polytopes, dynamics and ``U``
+that split into coordinate blocks (stacked double integrators) are reduced and pre-imaged
+block by block (:mod:`stmpc.geometry.product`), so an ``n``-state product of planar systems
+costs ``n/2`` planar computations instead of one with ``∏`` vertices; overlaps are decided from
+cached vertices before a Chebyshev LP (:func:`overlap_certificate`).
 
 Conventions
 
@@ -28,7 +37,7 @@ from __future__ import annotations
 import numpy as np
 
 from stmpc.errors import SolverError
-from stmpc.geometry import cdd_adapter, planar, qhull_adapter
+from stmpc.geometry import cdd_adapter, planar, product, qhull_adapter, redundancy
 from stmpc.geometry.lp import maximize_many, solve_lp
 from stmpc.geometry.polytope import HPolytope
 
@@ -100,7 +109,11 @@ def affine_frame(V: np.ndarray, tol: float = TOL) -> tuple[np.ndarray, np.ndarra
     C = V - x0
     if len(V) <= 1:
         return x0, np.zeros((V.shape[1], 0))
-    _, _, Wt = np.linalg.svd(C, full_matrices=False)
+    if len(V) > 8 * V.shape[1]:  # many points: principal axes from the n×n scatter matrix
+        _, vecs = np.linalg.eigh(C.T @ C)
+        Wt = vecs[:, ::-1].T
+    else:
+        _, _, Wt = np.linalg.svd(C, full_matrices=False)
     proj = C @ Wt.T
     widths = proj.max(axis=0) - proj.min(axis=0)
     return x0, Wt[widths > tol].T
@@ -171,6 +184,32 @@ def has_interior(P: HPolytope, tol: float = TOL) -> bool:
             return planar.is_full(P.vertices, tol)
         return affine_frame(P.vertices, tol)[1].shape[1] == P.dim
     return chebyshev_ball(P, tol)[1] > tol
+
+
+def overlap_certificate(P: HPolytope, Q: HPolytope, tol: float = TOL) -> bool | None:
+    """Whether ``P ∩ Q`` has interior, decided without an LP from cached vertices, or ``None``.
+
+    ``False`` when a row of one operand has every vertex of the other on its far side (within
+    ``tol``): the intersection then lies in a slab of width ``tol``. ``True`` when a vertex of a
+    full-dimensional operand (cached vertices, more than ``n``, spanning ``Rⁿ``) lies in the
+    interior of the other by more than ``tol``: every neighbourhood of a vertex of a
+    full-dimensional polytope holds interior points of it, so a small ball lies in both.
+    ``None`` (undecided: use an LP) otherwise.
+    """
+    for X, Y in ((P, Q), (Q, P)):
+        V = X.vertices
+        if V is None or len(V) == 0 or Y.n_constraints == 0:
+            continue
+        A, b, empty = unit_rows(Y, tol)
+        if empty:
+            return False
+        slack = V @ A.T - b
+        if np.any(slack.min(axis=0) >= -tol):
+            return False
+        if len(V) > X.dim and np.any(slack.max(axis=1) < -tol) and \
+                affine_frame(V, tol)[1].shape[1] == X.dim:
+            return True
+    return None
 
 
 def contains_point(P: HPolytope, x: np.ndarray, tol: float = TOL) -> np.ndarray | bool:
@@ -347,14 +386,29 @@ def from_vertices(V: np.ndarray, tol: float = TOL) -> HPolytope:
     return HPolytope(A, b, vertices=V[extreme])
 
 
-def remove_redundancy(P: HPolytope, tol: float = TOL) -> HPolytope:
+REDUNDANCY_VERTEX_DIM = 4
+"""Up to this dimension :func:`remove_redundancy` enumerates vertices (cdd) by default; above,
+it runs Clarkson's LP algorithm (:mod:`stmpc.geometry.redundancy`). Measured in
+``docs/DESIGN.md`` ("Set representation at scale")."""
+
+
+def remove_redundancy(P: HPolytope, tol: float = TOL, method: str = "auto") -> HPolytope:
     """An equivalent H-representation with unit rows and no redundant row.
 
     Zero rows are dropped (or make the result :meth:`HPolytope.empty`), rows are normalised and
-    equal normals merged; then, for a bounded ``P``, the facets are the rows active at ``≥ n``
-    affinely independent vertices (vertices by cdd, attached to the result); a
-    lower-dimensional ``P`` is rebuilt from its vertices (its affine hull as pairs of opposite
-    rows); an unbounded ``P`` goes through cdd's canonicalisation.
+    equal normals merged. ``method``:
+
+    * ``"vertices"``: for a bounded ``P`` the facets are the rows active at ``≥ n`` affinely
+      independent vertices (vertices by cdd, attached to the result); a lower-dimensional ``P``
+      is rebuilt from its vertices (its affine hull as pairs of opposite rows); an unbounded
+      ``P`` goes through cdd's canonicalisation.
+    * ``"lp"``: Clarkson's algorithm (:func:`stmpc.geometry.redundancy.nonredundant_rows`),
+      ``m + #facets`` small LPs, no vertex enumeration; a ``P`` without interior keeps its
+      (normalised) rows, an empty one gives :meth:`HPolytope.empty`. No vertices attached.
+    * ``"auto"`` (default): ``"vertices"`` when ``P`` carries its vertices or ``n ≤``
+      :data:`REDUNDANCY_VERTEX_DIM`, else ``"lp"``. A product of polytopes in coordinate
+      blocks (every row in one block, :func:`stmpc.geometry.product.row_blocks`) is reduced
+      block by block, each in its own dimension.
     """
     n = P.dim
     A, b, empty = unit_rows(P, tol)
@@ -368,11 +422,20 @@ def remove_redundancy(P: HPolytope, tol: float = TOL) -> HPolytope:
     tightest = np.full(len(first), np.inf)
     np.minimum.at(tightest, group.reshape(-1), b)
     A, b = A[first], tightest
+    if method == "auto" and P.vertices is None and n > 2:
+        blocks = product.row_blocks(A)
+        if len(blocks) > 1:
+            return product.reduce_blocks(A, b, blocks, lambda Q: remove_redundancy(Q, tol))
+    if method == "lp" or (method == "auto" and P.vertices is None and n > REDUNDANCY_VERTEX_DIM):
+        return _redundancy_by_lp(A, b, tol)
     V = P.vertices
     if V is None:
         points, rays, lines = cdd_adapter.h_to_v(A, b)
         if len(rays) or len(lines):
-            A2, b2 = cdd_adapter.canonical_h(A, b)
+            try:
+                A2, b2 = cdd_adapter.canonical_h(A, b)
+            except SolverError:  # cdd's LPs cycled: Clarkson's algorithm on HiGHS instead
+                return _redundancy_by_lp(A, b, tol)
             A2, b2, empty = unit_rows(HPolytope(A2, b2), tol)
             return HPolytope.empty(n) if empty else HPolytope(A2, b2)
         V = _dedupe_points(points, tol)
@@ -389,6 +452,19 @@ def remove_redundancy(P: HPolytope, tol: float = TOL) -> HPolytope:
     # a dropped row that touches P may still be a facet (nearly parallel rows): check it
     facet = cdd_adapter.restore_needed_rows(A, b, facet, active.any(axis=0))
     return HPolytope(A[facet], b[facet], vertices=V)
+
+
+def _redundancy_by_lp(A: np.ndarray, b: np.ndarray, tol: float) -> HPolytope:
+    """``{A x ≤ b}`` (unit rows, distinct normals) without redundant rows, by Clarkson."""
+    n = A.shape[1]
+    centre, radius = chebyshev_ball(HPolytope(A, b), tol)
+    if radius == -np.inf:
+        return HPolytope.empty(n)
+    if radius <= tol or not np.isfinite(radius):
+        return HPolytope(A, b)  # flat or unbounded: same set, rows kept
+    reach = 1e4 * max(1.0, float(np.abs(b).max()), float(np.abs(centre).max()))
+    keep = redundancy.nonredundant_rows(A, b, centre, centre - reach, centre + reach, tol)
+    return HPolytope(A[keep], b[keep])
 
 
 # ---------------------------------------------------------------------------------------------
@@ -495,6 +571,12 @@ def minkowski_sum(P: HPolytope, Q: HPolytope, tol: float = TOL) -> HPolytope:
         if box is not None and X.dim <= 8:
             AX, bX, _ = unit_rows(X, tol)
             extended = _box_sum_by_segments(AX, bX, VX, *box, tol)
+            if extended is None and X.vertices is None:
+                # typically redundant rows (a piece cut by a cell): drop them using the
+                # vertices just enumerated (incidences, no LP) and try again before a hull
+                Xr = remove_redundancy(HPolytope(AX, bX, vertices=VX), tol)
+                if Xr.vertices is not None and len(Xr.vertices) > X.dim:
+                    extended = _box_sum_by_segments(Xr.A, Xr.b, Xr.vertices, *box, tol)
             if extended is not None:
                 A, b, V = extended
                 return HPolytope(A, b, vertices=V)
@@ -656,7 +738,14 @@ def project(P: HPolytope, keep: int, tol: float = TOL) -> HPolytope:
                 return HPolytope.empty(keep)
             return from_vertices(points[:, :keep], tol)
     A2, b2 = cdd_adapter.eliminate(A, b, list(range(keep, n)))
-    A2, b2 = cdd_adapter.canonical_h(A2, b2)
+    try:
+        A2, b2 = cdd_adapter.canonical_h(A2, b2)
+    except SolverError:  # cdd's LPs cycled: the same set, reduced by HiGHS LPs instead
+        A2, b2, empty = unit_rows(HPolytope(A2, b2), tol)
+        if empty:
+            return HPolytope.empty(keep)
+        R = remove_redundancy(HPolytope(A2, b2), tol, method="lp")
+        A2, b2 = R.A, R.b
     A2, b2, empty = unit_rows(HPolytope(A2, b2), tol)
     return HPolytope.empty(keep) if empty else HPolytope(A2, b2)
 
@@ -687,6 +776,10 @@ def preimage_robust(
     AS, bS, empty = unit_rows(target, tol)
     if empty:
         return HPolytope.empty(n)
+    if n > 2:
+        blocks = product.dynamics_blocks(A, B, AS, U.A)
+        if len(blocks) > 1:
+            return _preimage_by_blocks(AS, bS, A, B, U, blocks, tol)
     direct = _preimage_by_zonotope(AS, bS, A, B, U, tol)
     if direct is not None:
         return direct
@@ -695,6 +788,30 @@ def preimage_robust(
         np.concatenate([bS, U.b]),
     )
     return project(lifted, n, tol)
+
+
+def _preimage_by_blocks(AS: np.ndarray, bS: np.ndarray, A: np.ndarray, B: np.ndarray,
+                        U: HPolytope, blocks: list[tuple[np.ndarray, np.ndarray]], tol: float
+                        ) -> HPolytope:
+    """The pre-image of ``{y : AS y ≤ bS}`` (``W`` already subtracted) as the product of the
+    pre-images of its factors, for dynamics, target and ``U`` that split into the ``blocks``
+    (:func:`stmpc.geometry.product.dynamics_blocks`). Exact: with ``x = (x_1, …, x_k)``,
+    ``u = (u_1, …, u_k)`` and no row across blocks, ``∃u`` splits into one ``∃u_j`` per block."""
+    n = A.shape[0]
+    parts = []
+    for states, inputs in blocks:
+        rows = product.rows_in(AS, states)
+        if len(rows) == 0:
+            continue  # no constraint on this block: its pre-image is the whole block
+        T = HPolytope(AS[np.ix_(rows, states)], bS[rows])
+        if len(inputs):
+            urows = product.rows_in(U.A, inputs)
+            Uk = HPolytope(U.A[np.ix_(urows, inputs)], U.b[urows])
+            Bk = B[np.ix_(states, inputs)]
+        else:  # no input acts here: a zero input keeps the formula
+            Uk, Bk = HPolytope.box(np.zeros(1), np.zeros(1)), np.zeros((len(states), 1))
+        parts.append((states, preimage_robust(T, A[np.ix_(states, states)], Bk, Uk, None, tol)))
+    return product.embed(parts, n)
 
 
 def _preimage_by_zonotope(AS: np.ndarray, bS: np.ndarray, A: np.ndarray, B: np.ndarray,

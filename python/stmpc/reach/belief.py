@@ -6,7 +6,9 @@ split where ``update`` differs); ``refine`` keeps the piece that explains an obs
 
 Direction: *outer*. Every piece is mapped exactly (``A P ⊕ {B u} ⊕ W``) and every split is
 exact up to shared boundaries, so every state the system can reach lies in some predicted
-piece whose remaining set is the true one.
+piece whose remaining set is the true one. No size knob acts on beliefs (the inner
+approximations of :mod:`stmpc.geometry.approx` are for feasible sets only); an observed piece
+carries the corners of ``W`` (when ``W`` has them cached) so that splitting it needs no LP.
 """
 
 from __future__ import annotations
@@ -58,7 +60,8 @@ def predict(belief: Sequence[Piece], t: int, u: np.ndarray, backend: SetBackend,
         if piece.point is not None:
             outcome = form.update(piece.indices, piece.point, t)
             centre = A @ piece.point + B @ np.asarray(u, dtype=float).reshape(-1)
-            out.append(Piece(HPolytope(W.A, W.b + W.A @ centre), outcome))
+            corners = None if W.vertices is None else W.vertices + centre
+            out.append(Piece(HPolytope(W.A, W.b + W.A @ centre, vertices=corners), outcome))
             continue
         cells = geometry.update_cells(piece.indices, t)
         if len(cells) == 1 and cells[0].polytope.n_constraints == 0:

@@ -17,6 +17,13 @@ is ever taken and ``W`` enters every pre-image, so a state called safe is safe: 
 controller that observes the state at every instant and picks ``u`` keeping every successor
 inside one member of the next set completes the remaining task (closed-loop meaning,
 DESIGN.md §3.1). Witness instants of U' are never fixed in advance.
+
+Size knobs (both *inner*, so the statement above still holds; ``docs/DESIGN.md``, "Set
+representation at scale"): a pre-image with more than ``MAX_ROWS_PER_DIM · n`` rows is replaced
+by the largest homothet of a greedy template inside it
+(:func:`stmpc.geometry.approx.inner_reduce`), and at most ``MAX_MEMBERS`` members are kept per
+``(t, I)`` (the largest by bounding-box volume, :func:`keep_largest`). Neither acts on the drone
+or the planar scenario; ``stats`` reports how often they acted and the smallest shrink factor.
 """
 
 from __future__ import annotations
@@ -27,7 +34,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from stmpc.geometry import ops
+from stmpc.geometry import approx, ops
 from stmpc.geometry.polytope import HPolytope
 from stmpc.reach.task_geometry import TaskGeometry
 from stmpc.tolerances import SAFETY_MARGIN, depth
@@ -36,7 +43,19 @@ CACHE_FORMAT = 1
 #: Version of :func:`compute_feasible_sets`' output, part of the cache file name: bump it whenever
 #: a change to the recursion changes the sets it returns, so that no entry computed by an older
 #: version is loaded.
-SETS_ALGORITHM = 2
+SETS_ALGORITHM = 3
+
+#: Size knob of the feasible sets: a robust pre-image with more than ``MAX_ROWS_PER_DIM · n``
+#: rows is replaced by an inner approximation with at most that many (plus ``2n`` box rows),
+#: :func:`stmpc.geometry.approx.inner_reduce`. Sound (inner, DESIGN.md §3.1); it never acts on
+#: the drone or the planar scenario (at most 12 and 31 rows, against 32 and 64).
+MAX_ROWS_PER_DIM = 16
+
+#: Second size knob: at most this many members per ``(t, I)`` (the largest by bounding-box
+#: volume; dropping members is an inner approximation). Disjunctions (an obstacle's
+#: complement) multiply the members at every step; the drone and the planar scenario never
+#: reach it.
+MAX_MEMBERS = 24
 
 
 @dataclass
@@ -101,10 +120,17 @@ class FeasibleSets:
                    float(data.get("compute_time", 0.0)))
 
 
-def compute_feasible_sets(scenario, progress: Callable[[int], None] | None = None) -> FeasibleSets:
+def compute_feasible_sets(scenario, progress: Callable[[int], None] | None = None,
+                          max_rows: int | None = None, max_members: int | None = None
+                          ) -> FeasibleSets:
     """The backward recursion for ``scenario`` (:class:`~stmpc.problem.scenario.Scenario`).
 
-    ``progress(t)`` is called after each instant is done (``T`` down to ``0``).
+    ``progress(t)`` is called after each instant is done (``T`` down to ``0``). ``max_rows``:
+    the size knob (default ``MAX_ROWS_PER_DIM · n``; ``0`` keeps every pre-image exact).
+    ``max_members``: at most this many members per ``(t, I)``, the largest kept
+    (:func:`keep_largest`; default :data:`MAX_MEMBERS`, ``0``: no limit).
+    ``stats`` counts the pre-images, the polytopes, the pre-images reduced by the knob and the
+    smallest shrink factor used (``1``: none).
     """
     start = time.perf_counter()
     form = scenario.normal_form
@@ -114,6 +140,9 @@ def compute_feasible_sets(scenario, progress: Callable[[int], None] | None = Non
     members: dict[tuple[int, frozenset[int]], tuple[HPolytope, ...]] = {}
     preimages: dict[tuple[int, frozenset[int]], list[HPolytope]] = {}
     n_rpre = 0
+    limit = MAX_ROWS_PER_DIM * form.dim if max_rows is None else max_rows
+    member_limit = MAX_MEMBERS if max_members is None else max_members
+    reduced: list[float] = []
 
     def preimages_of(t: int, indices: frozenset[int]) -> list[HPolytope]:
         nonlocal n_rpre
@@ -123,11 +152,16 @@ def compute_feasible_sets(scenario, progress: Callable[[int], None] | None = Non
             for S in members.get(key, ()):
                 pre = ops.preimage_robust(S, system.A, system.B, U, W)
                 n_rpre += 1
+                if limit and pre.n_constraints > limit:
+                    reduction = approx.inner_reduce(pre, limit)
+                    reduced.append(reduction.shrink)
+                    pre = reduction.polytope
                 if ops.has_interior(pre):
                     out.append(pre)
             preimages[key] = out
         return preimages[key]
 
+    bar = None
     for t in range(T, -1, -1):
         computed: dict[frozenset[int], list[HPolytope]] = {}
         for indices in form.remaining_sets(t):
@@ -152,26 +186,94 @@ def compute_feasible_sets(scenario, progress: Callable[[int], None] | None = Non
         # Monotone closure: whoever can complete I can complete any J ⊆ I.
         for indices, candidates in computed.items():
             extra = [p for bigger, ps in computed.items() if bigger > indices for p in ps]
-            kept = prune_contained(candidates + extra)
+            kept = keep_largest(prune_contained(candidates + extra), member_limit)
             if kept:
                 members[(t, indices)] = tuple(kept)
         if progress is not None:
             progress(t)
+        bar = _terminal_progress(bar, start, T, t)
+    if bar is not None:
+        bar.close()
     elapsed = time.perf_counter() - start
     sets = FeasibleSets(T, members, scenario.model_hash(), elapsed)
-    sets.stats = {"preimages": float(n_rpre), "polytopes": float(sets.n_polytopes)}
+    sets.stats = {"preimages": float(n_rpre), "polytopes": float(sets.n_polytopes),
+                  "reduced": float(len(reduced)), "min_shrink": min(reduced, default=1.0)}
     return sets
+
+
+#: Seconds after which a feasible-set computation shows a progress bar on a terminal.
+PROGRESS_AFTER = 1.0
+
+
+def _terminal_progress(bar, start: float, horizon: int, t: int):
+    """A ``tqdm`` bar on stderr once the computation has run :data:`PROGRESS_AFTER` s, only
+    when stderr is a terminal (never in pipes, logs or tests); returns the bar (or ``None``)."""
+    if bar is None:
+        if time.perf_counter() - start < PROGRESS_AFTER or not _stderr_is_terminal():
+            return None
+        from tqdm import tqdm
+
+        bar = tqdm(total=horizon + 1, desc="feasible sets", unit="instant", leave=False)
+        bar.update(horizon - t)
+    bar.update(1)
+    return bar
+
+
+def _stderr_is_terminal() -> bool:
+    import sys
+
+    try:
+        return sys.stderr.isatty()
+    except (AttributeError, ValueError):
+        return False
+
+
+def _boxes(polytopes: list[HPolytope]) -> tuple[np.ndarray, np.ndarray]:
+    """Bounding boxes ``(lower, upper)``, shape ``(k, n)`` each (cached vertices or LPs)."""
+    lower, upper = [], []
+    for p in polytopes:
+        if p.vertices is not None and len(p.vertices):
+            lower.append(p.vertices.min(axis=0))
+            upper.append(p.vertices.max(axis=0))
+        else:
+            lo, hi = ops.bounding_box(p)
+            lower.append(lo)
+            upper.append(hi)
+    return np.array(lower), np.array(upper)
+
+
+def keep_largest(polytopes: list[HPolytope], limit: int) -> list[HPolytope]:
+    """At most ``limit`` members: the ones with the largest bounding-box volume.
+
+    Dropping members of a union shrinks it, so this is a sound *inner* approximation of the
+    union (DESIGN.md §3.1); the size knob :data:`MAX_MEMBERS` of the recursion.
+    """
+    if limit <= 0 or len(polytopes) <= limit:
+        return polytopes
+    lower, upper = _boxes(polytopes)
+    volume = np.sum(np.log(np.maximum(upper - lower, 1e-12)), axis=1)
+    order = np.sort(np.argsort(-volume, kind="stable")[:limit])
+    return [polytopes[i] for i in order]
 
 
 def prune_contained(polytopes: list[HPolytope]) -> list[HPolytope]:
     """Drop every polytope contained in another of the list (the union is unchanged).
 
-    Of two equal polytopes the first is kept.
+    Of two equal polytopes the first is kept. Pairs whose bounding boxes are not nested are
+    skipped before the exact test (a necessary condition, so nothing is pruned wrongly).
     """
+    if len(polytopes) > 8:
+        lower, upper = _boxes(polytopes)
+        slack = 1e-7
+        nested = np.all(lower[:, None, :] >= lower[None, :, :] - slack, axis=2) & \
+            np.all(upper[:, None, :] <= upper[None, :, :] + slack, axis=2)
+    else:
+        nested = np.ones((len(polytopes), len(polytopes)), dtype=bool)
     kept: list[HPolytope] = []
     for k, p in enumerate(polytopes):
         dominated = False
-        for j, q in enumerate(polytopes):
+        for j in np.flatnonzero(nested[k]):
+            q = polytopes[j]
             if j == k:
                 continue
             if ops.is_subset(p, q) and (j < k or not ops.is_subset(q, p)):
