@@ -87,3 +87,11 @@ def test_drag_example_reports_the_unmodelled_plant(tmp_path, monkeypatch, capsys
     assert _example("drone_with_drag").main(["--runs", "3", "--drag", "0.05"]) == 0
     out = capsys.readouterr().out
     assert "3 runs saw a measurement outside the beliefs" in out
+
+
+@pytest.mark.slow
+def test_double_integrator_example_satisfies_every_run(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("STMPC_CACHE_DIR", str(tmp_path / "cache"))
+    assert _example("double_integrator_3d").main(["--runs", "2"]) == 0
+    out = capsys.readouterr().out
+    assert "self-triggered" in out and "satisfied 100%" in out
