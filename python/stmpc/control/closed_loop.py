@@ -18,6 +18,10 @@ Problem 1 for the remaining set, runs the trigger-time procedure and applies
 * §3.9 — tolerances (:mod:`stmpc.tolerances`): the trigger procedure reads the sets inward
   (:class:`~stmpc.control.robust_step.InwardSets`), the robust first step and Problem 1 aim
   ``TARGET_MARGIN`` inside.
+* §3.10 — plan for the interval (``ControllerSettings.interval_aware``, off by default): after
+  the default plan and its interval, :class:`~stmpc.control.interval_plan.IntervalPlanner`
+  looks for a plan within ``(1 + interval_budget)·J*`` that earns a longer one (event
+  ``interval_plan`` when one is applied; the robust first step is kept on every candidate).
 
 ``mode``: ``"self_triggered"`` (Algorithm 1), ``"periodic"`` (observe and re-solve at every
 instant) or ``"open_loop"`` (solve once at 0, never observe again). The controller never
@@ -32,6 +36,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from stmpc.control.interval_plan import IntervalPlanner
 from stmpc.control.plant import AdversarialPlant, LinearPlant
 from stmpc.control.results import Event, RunResult
 from stmpc.control.robust_step import InwardSets, RobustStep, satisfies
@@ -46,7 +51,7 @@ from stmpc.reach.belief import Belief, Piece, predict, refine
 from stmpc.reach.feasible_sets import FeasibleSets
 from stmpc.reach.safe_backend import SafeBackend
 from stmpc.reach.task_geometry import TaskGeometry
-from stmpc.reach.trigger import TriggerContext, is_safe, trigger_time
+from stmpc.reach.trigger import TriggerContext, TriggerResult, is_safe, trigger_time
 from stmpc.tolerances import GEOMETRY_TOL, TARGET_MARGIN
 
 
@@ -145,6 +150,11 @@ class SelfTriggeredController:
             if feasible_sets is not None else None
         )
         self.robust = RobustStep(scenario, feasible_sets) if feasible_sets is not None else None
+        self.interval_planner = (
+            IntervalPlanner(scenario, feasible_sets, self.context)
+            if self.settings.interval_aware and self.settings.robust_first_step
+            and mode == "self_triggered" and feasible_sets is not None else None
+        )
         self.planner_settings = PlannerSettings(
             solver=self.settings.solver, time_limit=self.settings.time_limit,
             gap=self.settings.gap,
@@ -159,6 +169,9 @@ class SelfTriggeredController:
         twin.backend = SafeBackend(self.backend.inner, system.A, system.B, self.scenario.W)
         if self.context is not None:
             twin.context = replace(self.context, backend=twin.backend)
+        if self.interval_planner is not None:
+            twin.interval_planner = copy.copy(self.interval_planner)
+            twin.interval_planner.context = twin.context
         twin._state = None
         return twin
 
@@ -240,12 +253,16 @@ class SelfTriggeredController:
         state.indices, state.belief = self._observe(t, x, state.indices, state.belief,
                                                     state.observed)
         planned, feasible = self._plan(t, x, state.indices)
-        state.planned, state.plan_start = planned, t
         tau, state.belief = self._interval(t, x, state.indices, planned, feasible)
+        if self.interval_planner is not None and feasible:
+            planned, tau, state.belief = self._for_interval(t, x, state.indices, planned, tau,
+                                                            state.belief)
+        state.planned, state.plan_start = planned, t
         self._faults_to_events(t)
         events = tuple(trace.events[first_event:])
         assumed = next((e.detail for e in events if e.kind == "outside_belief"), None)
         state.next_t = t + tau
+        state.spent += self.scenario.cost.evaluate(planned[:tau])
         return Decision(t, planned[:tau].copy(), t + tau, trace.reasons[-1], events,
                         tuple(sorted(state.indices)), assumed, feasible)
 
@@ -260,6 +277,7 @@ class SelfTriggeredController:
         trace.event(t, "measurement_dropped",
                     "no measurement: the last plan is applied one more step")
         u = state.planned[offset]
+        state.spent += self.scenario.cost.evaluate(np.atleast_2d(u))
         state.belief = predict(state.belief, t, u, self.backend, self.geometry,
                                self.scenario.W, self.scenario.system.B,
                                self.scenario.system.A) if self.context is not None else None
@@ -432,10 +450,40 @@ class SelfTriggeredController:
         lower, upper = ops.bounding_box(self.scenario.U)
         return np.tile((lower + upper) / 2, (steps, 1))
 
+    def _for_interval(self, t: int, x: np.ndarray, indices: frozenset[int],
+                      planned: np.ndarray, tau: int, belief: Belief | None
+                      ) -> tuple[np.ndarray, int, Belief | None]:
+        """DESIGN.md §3.10: a plan within ``(1 + interval_budget)·J*`` that earns a longer
+        interval than ``tau``, when :class:`IntervalPlanner` finds one; else the default."""
+        trace = self._state.trace
+        first = self.robust.choices(t, x, self.form.update(indices, x, t))
+        default_trigger = self._state.last_trigger
+        if first is None or default_trigger is None:
+            return planned, tau, belief
+        choice = self.interval_planner.choose(
+            t, x, indices, self.settings.K + TARGET_MARGIN, first, planned, default_trigger,
+            self.settings.interval_budget, self.settings.T_max, self.planner_settings,
+            spent=self._state.spent if self.settings.interval_budget_basis == "run" else 0.0)
+        if choice.solves:
+            trace.plan_times[-1] += choice.solve_time
+        if choice.trigger is not None:
+            trace.trigger_compute[-1] += choice.trigger_time
+        if not choice.accepted:
+            return planned, tau, belief
+        result = choice.trigger
+        trace.reasons[-1] = result.reason
+        trace.interval_plans.append(IntervalPlanRecord(t, choice.k, tau, result.tau,
+                                                       choice.cost, choice.bound))
+        trace.event(t, "interval_plan",
+                    f"targets over k = {choice.k} steps: τ {tau} → {result.tau} at cost "
+                    f"{choice.cost:.6g} ≤ (1+ε)·J* = {choice.bound:.6g}")
+        return choice.inputs, result.tau, result.belief
+
     def _interval(self, t: int, x: np.ndarray, indices: frozenset[int], planned: np.ndarray,
                   feasible: bool) -> tuple[int, Belief | None]:
         """Alg. 1 line 6: ``τ`` and the predicted belief at ``t + τ`` for the current mode."""
         T, trace = self.form.horizon, self._state.trace
+        self._state.last_trigger = None
         if self.mode == "open_loop":
             trace.reasons.append("open_loop")
             return T - t, None
@@ -453,6 +501,7 @@ class SelfTriggeredController:
                             "planned input is applied for one step anyway")
             return 1, belief
         result = trigger_time(t, x, indices, planned, self.context, self.settings.T_max, T)
+        self._state.last_trigger = result
         trace.trigger_compute.append(result.elapsed)
         trace.reasons.append(result.reason)
         if result.reason in ("unsafe", "numerical") and result.unsafe_at == 1:
@@ -474,6 +523,22 @@ class _RunState:
     planned: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
     plan_start: int = 0
     next_t: int = 0
+    last_trigger: TriggerResult | None = None
+    spent: float = 0.0
+
+
+@dataclass(frozen=True)
+class IntervalPlanRecord:
+    """One trigger at which the interval-aware plan was applied (DESIGN.md §3.10): instant
+    ``t``, the steps ``k`` its targets cover, the default interval ``tau_default`` and the
+    realised ``tau``, its ``cost`` and the budget ``bound = (1 + ε)·J*``."""
+
+    t: int
+    k: int
+    tau_default: int
+    tau: int
+    cost: float
+    bound: float
 
 
 class _Trace:
@@ -486,6 +551,7 @@ class _Trace:
         self.trigger_compute: list[float] = []
         self.reasons: list[str] = []
         self.remaining: list[tuple[int, ...]] = []
+        self.interval_plans: list[IntervalPlanRecord] = []
 
     def event(self, t: int, kind: str, detail: str = "") -> None:
         """Record an :class:`~stmpc.control.results.Event`."""

@@ -7,7 +7,8 @@ Every constraint is a row ``A[r]·u ≤ β[r]`` over the flat inputs ``u ∈ R^{
 where ``shift[r] = 1`` for a predicate row at an instant ``s > t`` and ``0`` otherwise (the
 observed instant has margin 0, DESIGN.md §3.6; hard rows have no margin). The rows are, in
 this order: the hard rows (``x_{t+k} ∈ X``, ``u_k ∈ U`` when ``U`` is not a box), the predicate
-rows of :mod:`stmpc.planning.encoding`, then the rows of the extra first-input disjunctions.
+rows of :mod:`stmpc.planning.encoding`, then the rows of the extra input disjunctions (on the
+first input, or on the first ``p`` inputs: DESIGN.md §3.7, §3.10).
 
 :class:`CompiledRows` holds what depends only on ``(scenario, t, I)``; :func:`instantiate`
 adds ``x_t``, the margin and the first-input choices, and simplifies the AND–OR tree with the
@@ -180,7 +181,8 @@ def instantiate(compiled: CompiledRows, x: np.ndarray, margin: float | None,
 
     ``margin_at_t`` (variable margin only) applies the margin at the observed instant too.
     ``first_input_choices``: disjunctions ``∨_j (G_j u_t ≤ g_j)`` with ``G_j`` ``(q_j, m)``
-    (ignored at ``t = T``, where there is no input).
+    (ignored at ``t = T``, where there is no input); a ``G_j`` of ``p·m`` columns acts on the
+    first ``p`` inputs ``(u_t, …, u_{t+p−1})`` (the state targets of DESIGN.md §3.10).
     """
     dyn = compiled.dynamics
     x = np.asarray(x, dtype=float).reshape(-1)
@@ -296,7 +298,6 @@ def _with_first_input(compiled: CompiledRows, A: np.ndarray, beta0: np.ndarray,
     dyn = compiled.dynamics
     d = A.shape[1]
     m = dyn.m
-    lo_u, hi_u = dyn.u_lower[:m], dyn.u_upper[:m]
     new_rows, new_beta = [], []
     alternatives = list(tree.alternatives)
     labels = list(tree.labels)
@@ -309,10 +310,11 @@ def _with_first_input(compiled: CompiledRows, A: np.ndarray, beta0: np.ndarray,
         for G, g in disjunction:
             G = np.atleast_2d(np.asarray(G, dtype=float))
             g = np.asarray(g, dtype=float).reshape(-1)
-            if G.shape != (g.shape[0], m):
-                raise ValueError(f"first-input choice {j}: G must be (q, {m}) and g (q,), "
-                                 f"got {G.shape} and {g.shape}")
-            g_min, g_max = row_range(G, lo_u, hi_u)
+            width = G.shape[1]
+            if G.shape[0] != g.shape[0] or width % m or not m <= width <= d:
+                raise ValueError(f"first-input choice {j}: G must be (q, p·{m}) with "
+                                 f"1 <= p <= {d // m} and g (q,), got {G.shape} and {g.shape}")
+            g_min, g_max = row_range(G, dyn.u_lower[:width], dyn.u_upper[:width])
             if np.any(g_min > g + ROW_TOL):
                 continue
             keep = g_max > g
@@ -320,7 +322,7 @@ def _with_first_input(compiled: CompiledRows, A: np.ndarray, beta0: np.ndarray,
                 always = True
                 break
             rows = np.zeros((int(keep.sum()), d))
-            rows[:, :m] = G[keep]
+            rows[:, :width] = G[keep]
             new_rows.append(rows)
             new_beta.append(g[keep])
             alts.append(np.arange(next_row, next_row + rows.shape[0], dtype=np.int64))

@@ -265,7 +265,9 @@ def plan(scenario: Scenario, t: int, x: np.ndarray, indices: frozenset[int], K: 
     the remaining set ``indices`` and threshold ``K ≥ 0`` (paper §III, DESIGN.md §2, §3.6).
 
     ``first_input_choices``: extra constraints ``∨_j (G_j u_t ≤ g_j)`` on the first input,
-    one disjunction per entry, ``G_j`` of shape ``(q_j, m)`` (DESIGN.md §3.7). Never raises
+    one disjunction per entry, ``G_j`` of shape ``(q_j, m)`` (DESIGN.md §3.7), or ``(q_j, p·m)``
+    acting on the first ``p`` inputs ``u_t … u_{t+p−1}`` (state targets, DESIGN.md §3.10,
+    :mod:`stmpc.planning.state_targets`). Never raises
     for an infeasible problem or a solver failure (see :class:`PlanResult` ``status``); raises
     :class:`ValueError` for arguments outside the problem (``t`` outside ``[0, T]``, a wrong
     shape, an unknown index, a negative ``K``).

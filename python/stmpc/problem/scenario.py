@@ -23,6 +23,10 @@ from stmpc.spec.normal_form import NormalForm, normalize
 DisturbanceModel = Literal["uniform", "vertex", "zero", "adversarial"]
 
 
+#: What ``ControllerSettings.interval_budget`` is relative to (DESIGN.md §3.10).
+BUDGET_BASES = ("plan", "run")
+
+
 @dataclass(frozen=True)
 class ControllerSettings:
     """Settings of the self-triggered controller (Algorithm 1).
@@ -31,7 +35,12 @@ class ControllerSettings:
     ``robust_first_step``: add the constraint of DESIGN.md §3.7 (on by default; off gives the
     paper's controller). ``solver``: ``"auto"`` (structured branch and bound when the cost is
     quadratic, SCIP otherwise), ``"bnb"`` or ``"scip"``. ``time_limit`` (s) and ``gap``
-    (relative) are passed to the solver.
+    (relative) are passed to the solver. ``interval_aware``: plan for the interval (DESIGN.md
+    §3.10): at each trigger choose, among the plans within cost ``(1 + interval_budget)·J*``,
+    one that earns a longer trigger interval (off by default; needs the robust first step).
+    ``interval_budget_basis``: what the budget is relative to — ``"plan"`` (Problem 1's optimum
+    ``J*`` at the trigger) or ``"run"`` (the run's projected cost: the cost already applied plus
+    ``J*``).
     """
 
     K: float = 0.15
@@ -40,6 +49,9 @@ class ControllerSettings:
     solver: Literal["auto", "bnb", "scip"] = "auto"
     time_limit: float = 60.0
     gap: float = 1e-9
+    interval_aware: bool = False
+    interval_budget: float = 0.1
+    interval_budget_basis: Literal["plan", "run"] = "plan"
 
 
 @dataclass(frozen=True)

@@ -42,6 +42,9 @@ The format (every table and key below; ``#`` marks optional entries)::
     solver = "auto"                      # auto | bnb | scip
     time_limit = 60.0                    # seconds, > 0
     gap = 1e-9                           # relative, >= 0
+    interval_aware = false               # plan for the interval (DESIGN.md §3.10)
+    interval_budget = 0.1                # relative extra cost allowed, >= 0
+    interval_budget_basis = "plan"       # plan (J* at the trigger) | run (spent + J*)
     [simulation]                         # optional, defaults of SimulationSettings
     disturbance = "uniform"              # uniform | vertex | zero | adversarial (DESIGN.md §4)
     runs = 20                            # >= 1
@@ -87,7 +90,7 @@ from stmpc.errors import ScenarioError, SolverError, SpecError
 from stmpc.geometry.polytope import HPolytope
 from stmpc.problem.cost import Cost, L1InputCost, QuadraticInputCost
 from stmpc.problem.enums import DISTURBANCE_MODELS, SOLVERS
-from stmpc.problem.scenario import ControllerSettings, Scenario, SimulationSettings
+from stmpc.problem.scenario import BUDGET_BASES, ControllerSettings, Scenario, SimulationSettings
 from stmpc.problem.system import LinearSystem
 from stmpc.spec.ast import StateFormula, Task
 from stmpc.spec.builder import NON_FINITE_WORDS, RESERVED_WORDS
@@ -112,7 +115,8 @@ _SYSTEM_KEYS = {"states": True, "inputs": True, "A": True, "B": True, "x0": True
 _SETS_KEYS = {"X": True, "U": True, "W": True}
 _TASK_KEYS = {"horizon": True, "spec": True, "cost": False, "regions": False}
 _CONTROLLER_KEYS = {"K": False, "T_max": False, "robust_first_step": False, "solver": False,
-                    "time_limit": False, "gap": False}
+                    "time_limit": False, "gap": False, "interval_aware": False,
+                    "interval_budget": False, "interval_budget_basis": False}
 _SIMULATION_KEYS = {"disturbance": False, "runs": False, "seed": False}
 
 
@@ -421,6 +425,17 @@ def _controller(value: Any, key: str) -> ControllerSettings:
         fields["time_limit"] = limit
     if "gap" in table:
         fields["gap"] = _real(table["gap"], f"{key}.gap", minimum=0.0)
+    if "interval_aware" in table:
+        fields["interval_aware"] = _boolean(table["interval_aware"], f"{key}.interval_aware")
+    if "interval_budget" in table:
+        budget = _real(table["interval_budget"], f"{key}.interval_budget", minimum=0.0)
+        if not np.isfinite(budget):
+            raise ScenarioError(f"{key}.interval_budget", f"must be finite, got {budget:g}")
+        fields["interval_budget"] = budget
+    if "interval_budget_basis" in table:
+        fields["interval_budget_basis"] = _choice(
+            table["interval_budget_basis"], f"{key}.interval_budget_basis", BUDGET_BASES,
+            what="budget basis")
     return ControllerSettings(**fields)
 
 

@@ -1,0 +1,231 @@
+"""Plan for the interval: among the plans of Problem 1 within a cost budget, one that earns a
+longer trigger interval (``ControllerSettings.interval_aware``, DESIGN.md §3.10).
+
+At a trigger ``(t, x, I)`` the default controller solves Problem 1 with the robust first step
+(optimum ``J*``, inputs ``u*``) and the trigger procedure gives ``τ*``. When ``τ* <
+k_max = min(T_max, T − t)``, :class:`IntervalPlanner` looks for a plan that *guarantees* a
+longer interval, by a sufficient condition of safety written as state targets
+(:mod:`stmpc.planning.state_targets`): for ``j = 1..k``
+
+    x̂_{t+j} ⊕ E_j ⊆ one member of 𝔛_{t+j}^{I_j} (ε = TARGET_MARGIN deep),   E_j = ⊕_{i<j} A^i W,
+
+where ``x̂`` are the nominal states and ``I_j`` the remaining set predicted along the window:
+``I_1 = update_t(I, x)``, then expiring G windows end, and a pending U' is credited at one
+instant ``s`` only, with the target ``x̂_s ⊕ E_{s−t} ⊆`` its witness region added (so every
+state the plant can reach at ``s`` is credited): ``s`` is the first instant of its window at
+which the default plan's nominal state satisfies the witness region, moved earlier to the last
+instant at which the shrunk region is not empty (the spread of ``E_j`` grows with ``j``); a U'
+the default does not reach inside the window is credited at that last instant when its deadline
+falls inside the window (else never). The belief the trigger procedure predicts is
+contained in ``x̂_{t+j} ⊕ E_j``; with every piece's remaining set ``J ⊆ I_j`` the sets' monotone
+closure (``J ⊆ I ⇒ 𝔛^I ⊆ 𝔛^J``, DESIGN.md §3.9) makes the targets imply safety at every step.
+The planner solves Problem 1 plus the targets for ``k`` (its minimal cost ``J_k``; the targets
+are nested in ``k``, so ``J_k`` grows with ``k``) and accepts ``k`` when ``J_k ≤ (1 + ε)·J*``
+(``interval_budget_basis = "plan"``, the default), or, relative to the run's projected cost,
+when ``c + J_k ≤ (1 + ε)·(c + J*)`` with ``c`` the cost the run has applied before ``t``
+(``"run"``: a trigger whose remaining cost is small then has the run's budget, not a tenth of
+that small remainder):
+``k = k_max`` first, then a bisection over ``τ* + 1 … k_max − 1`` for the largest ``k`` within
+budget (at most ``1 + ⌈log₂(k_max − τ* − 1)⌉`` extra solves). The trigger procedure stays the
+judge: the candidate is kept only when its realised interval exceeds ``τ*``; otherwise the
+default plan is applied.
+
+The guarantee is unchanged: every candidate is a solution of Problem 1 at ``K`` *with* the robust
+first step (the step's disjunction is always among the constraints, checked again on the
+answer), so recursive feasibility (DESIGN.md §3.7) holds as for the default controller; and the
+interval applied is the trigger procedure's. A cost ``J* = 0`` leaves a budget of ``0``.
+
+Alternatives considered. (a) A weighted cost ``J + λ·(samples)`` in one mixed-integer problem:
+the interval is the trigger procedure's output, not a function the solver can see, and ``λ``
+has no unit a user can choose; the budget ``ε`` does. (b) Re-running the trigger procedure on
+perturbations of ``u*`` (sampling or a local search): no guarantee of finding a longer interval,
+and each try costs a full belief prediction. (c) Robust tubes with an ancillary feedback: the
+plant runs open loop between triggers, so there is no feedback to tighten with. (d) Targets
+without the credit instant (nothing credited inside the window): sound, but a U' whose
+deadline falls inside the window empties ``𝔛^{I_j}`` and caps ``k`` at the deadline. The state
+targets are the direct extension of the robust first step to ``k`` steps, reuse the planner's
+disjunctions, and are exact for the belief's outer box of a single piece; we chose them.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from stmpc.control.robust_step import FirstInputRows, satisfies
+from stmpc.planning import PlannerSettings, plan
+from stmpc.planning.planner import planner_for
+from stmpc.planning.state_targets import shrunk_by_reach, target_rows
+from stmpc.reach.feasible_sets import FeasibleSets
+from stmpc.reach.task_geometry import region_polytopes
+from stmpc.reach.trigger import TriggerContext, TriggerResult, trigger_time
+from stmpc.tolerances import TARGET_MARGIN
+
+
+@dataclass(frozen=True, eq=False)
+class IntervalChoice:
+    """What :meth:`IntervalPlanner.choose` found at one trigger.
+
+    ``inputs`` ``(T − t, m)`` and ``trigger`` (its trigger procedure's answer) are the plan to
+    apply when ``accepted`` (else ``None``); ``k``: the number of steps the accepted plan's targets
+    cover; ``cost`` its cost and ``bound = (1 + ε)·J*`` the budget; ``solves``: the extra
+    Problem 1 solves; ``solve_time`` and ``trigger_time`` (s) what they and the extra trigger
+    procedures took.
+    """
+
+    accepted: bool
+    inputs: np.ndarray | None
+    trigger: TriggerResult | None
+    k: int
+    cost: float
+    bound: float
+    solves: int
+    solve_time: float
+    trigger_time: float
+
+
+class IntervalPlanner:
+    """State targets and the search over ``k`` for one scenario and its feasible sets."""
+
+    def __init__(self, scenario, feasible_sets: FeasibleSets, context: TriggerContext,
+                 margin: float = TARGET_MARGIN):
+        self.scenario = scenario
+        self.form = scenario.normal_form
+        self.sets = feasible_sets
+        self.context = context
+        self.margin = float(margin)
+        self._members: dict[tuple[int, frozenset[int], int], list] = {}
+        self._witness: dict[tuple[int, int], list] = {}
+
+    # ----------------------------------------------------------------- shrunk sets (cached)
+    def members(self, s: int, indices: frozenset[int], j: int) -> list:
+        """Members of ``𝔛_s^I`` shrunk by ``E_j`` and :attr:`margin` (cached per ``(s, I, j)``)."""
+        key = (s, frozenset(indices), j)
+        if key not in self._members:
+            sys = self.scenario.system
+            self._members[key] = shrunk_by_reach(self.sets.get(s, key[1]), sys.A,
+                                                 self.scenario.W, j, self.margin)
+        return self._members[key]
+
+    def witness(self, i: int, j: int) -> list:
+        """The polytopes of U' ``i``'s witness region shrunk by ``E_j`` (cached)."""
+        key = (i, j)
+        if key not in self._witness:
+            sys = self.scenario.system
+            self._witness[key] = shrunk_by_reach(
+                region_polytopes(self.form.witness_region(i)), sys.A, self.scenario.W, j,
+                self.margin)
+        return self._witness[key]
+
+    # ----------------------------------------------------------------- the window's targets
+    def targets(self, t: int, x: np.ndarray, indices: frozenset[int], default: np.ndarray,
+                k_max: int) -> list[list[list[tuple[int, object]]]]:
+        """For ``j = 1..k_max`` (index ``j − 1``), the targets of step ``j`` as a list of
+        disjunctions, each a list of ``(j, polytope)`` (at ``j = 1`` only a credit's: the
+        members of ``𝔛_{t+1}`` are the robust first step's); the list stops early at the first
+        ``j`` with an empty target (no ``k ≥ j`` can be planned)."""
+        form = self.form
+        dyn = planner_for(self.scenario).dynamics(t)
+        nominal = dyn.states(x, np.asarray(default, dtype=float).reshape(-1))
+        current = form.update(indices, x, t)  # I_1
+        credit: dict[int, int] = {}
+        for i in current:
+            sub = form.subtasks[i]
+            if sub.kind != "U":
+                continue
+            region = form.witness_region(i)
+            window = range(max(sub.a, t + 1), min(sub.b, t + k_max) + 1)
+            possible = [s for s in window if self.witness(i, s - t)]
+            hit = next((s for s in window if bool(region.holds(nominal[s - t], tol=0.0))), None)
+            if not possible:
+                continue
+            if hit is not None:
+                credit[i] = min(hit, possible[-1])
+            elif sub.b <= t + k_max:  # its deadline falls inside the window: credit it anyway
+                credit[i] = possible[-1]
+        out: list[list[list[tuple[int, object]]]] = []
+        for j in range(1, k_max + 1):
+            s = t + j
+            step: list[list[tuple[int, object]]] = []
+            if j >= 2:
+                members = self.members(s, current, j)
+                if not members:
+                    break
+                step.append([(j, S) for S in members])
+            for i, at in credit.items():
+                if at == s:
+                    shrunk = self.witness(i, j)
+                    if not shrunk:
+                        return out
+                    step.append([(j, S) for S in shrunk])
+            out.append(step)
+            # update_s on the window: credited U' and expiring G windows leave I
+            current = frozenset(i for i in current if credit.get(i) != s) - \
+                form.expiring(current, s)
+        return out
+
+    # ----------------------------------------------------------------- the search over k
+    def choose(self, t: int, x: np.ndarray, indices: frozenset[int], K: float,
+               first: FirstInputRows, default: np.ndarray, default_trigger: TriggerResult,
+               budget: float, T_max: int, settings: PlannerSettings, spent: float = 0.0
+               ) -> IntervalChoice:
+        """The longest-interval plan within ``(1 + budget)·J*`` (module docstring), or a
+        not-accepted :class:`IntervalChoice` when none beats ``default_trigger.tau``.
+
+        ``spent``: the cost the run has applied before ``t`` when the budget is relative to the
+        run's projected cost (``spent + J_k ≤ (1 + budget)·(spent + J*)``); ``0`` for the plan."""
+        T = self.form.horizon
+        k_max = min(T_max, T - t)
+        tau0 = default_trigger.tau
+        J_star = float(self.scenario.cost.evaluate(default))
+        bound = (1.0 + budget) * (spent + J_star) - spent
+        none = IntervalChoice(False, None, None, tau0, J_star, bound, 0, 0.0, 0.0)
+        if tau0 >= k_max:
+            return none
+        steps = self.targets(t, x, indices, default, k_max)
+        k_top = min(k_max, len(steps))
+        if k_top <= tau0:
+            return none
+        dyn = planner_for(self.scenario).dynamics(t)
+        solves, spent, judged = 0, 0.0, 0.0
+        tol = 1e-9 * max(1.0, abs(bound))
+
+        def attempt(k: int):
+            nonlocal solves, spent
+            choices = [first]
+            for step in steps[:k]:
+                for disjunction in step:
+                    choices.append([row for j, S in disjunction
+                                    for row in target_rows(dyn, x, j, [S])])
+            result = plan(self.scenario, t, x, indices, K, first_input_choices=choices,
+                          settings=settings)
+            solves += 1
+            spent += result.solve_time
+            ok = (result.feasible and satisfies(result.inputs[0], first)
+                  and result.cost <= bound + tol)
+            return result if ok else None
+
+        # k_max first, then bisection for the largest k within budget
+        found, found_k = attempt(k_top), k_top
+        if found is None:
+            lo, hi = tau0 + 1, k_top - 1
+            while lo <= hi:
+                mid = (lo + hi + 1) // 2
+                result = attempt(mid)
+                if result is not None:
+                    found, found_k, lo = result, mid, mid + 1
+                else:
+                    hi = mid - 1
+        if found is None:
+            return IntervalChoice(False, None, None, tau0, J_star, bound, solves, spent, 0.0)
+        inputs = np.asarray(found.inputs, dtype=float)[:T - t]
+        start = time.perf_counter()
+        judged_result = trigger_time(t, x, indices, inputs, self.context, T_max, T)
+        judged = time.perf_counter() - start
+        if judged_result.tau <= tau0:
+            return IntervalChoice(False, None, judged_result, found_k, float(found.cost), bound,
+                                  solves, spent, judged)
+        return IntervalChoice(True, inputs, judged_result, found_k, float(found.cost), bound,
+                              solves, spent, judged)
