@@ -18,6 +18,7 @@ from stmpc.cli.common import (
 )
 from stmpc.errors import StmpcError
 from stmpc.problem.enums import BACKENDS, DISTURBANCE_MODELS, MODES, SOLVERS
+from stmpc.problem.scenario import BUDGET_BASES
 
 
 def _add_run_parser(subparsers: Any) -> None:
@@ -33,14 +34,14 @@ def _add_run_parser(subparsers: Any) -> None:
     )
     parser.add_argument("scenario", type=Path, metavar="SCENARIO", help=SCENARIO_HELP)
     parser.add_argument("--K", type=argtypes.nonnegative, default=None,
-                        help="robustness threshold (default: controller.K of the scenario)")
+                        help="robustness threshold (default: controller.K)")
     parser.add_argument("--T-max", type=argtypes.positive_int, default=None, dest="T_max",
                         metavar="T_MAX",
                         help="largest trigger interval (default: controller.T_max)")
     parser.add_argument("--runs", type=argtypes.positive_int, default=None, metavar="N",
                         help="number of runs (default: simulation.runs)")
     parser.add_argument("--seed", type=argtypes.nonnegative_int, default=None, metavar="S",
-                        help="seed of the first run; run r uses S + r (default: simulation.seed)")
+                        help="seeds S, S+1, ... (default: simulation.seed)")
     parser.add_argument("--disturbance", choices=DISTURBANCE_MODELS, default=None,
                         help="disturbance model (adversarial: the worst vertex of W at each "
                              "step)")
@@ -48,8 +49,14 @@ def _add_run_parser(subparsers: Any) -> None:
                         help="self_triggered (default), or a baseline: periodic (observe and "
                              "re-solve every instant), open_loop (solve once at t = 0)")
     parser.add_argument("--paper", action="store_true",
-                        help="the paper's controller exactly: no robust first step "
-                             "(DESIGN.md §3.7)")
+                        help="the paper's controller: no robust first step (§3.7)")
+    parser.add_argument("--plan-for-interval", action="store_true",
+                        help="longer intervals within a cost budget (§3.10)")
+    parser.add_argument("--interval-budget", type=argtypes.nonnegative, default=None,
+                        metavar="EPS", help="cost ≤ (1+EPS)·J* (default: the scenario's)")
+    parser.add_argument("--budget-basis", choices=BUDGET_BASES, default=None, metavar="B",
+                        dest="interval_budget_basis",
+                        help="J* of: plan (default) or run (spent cost + J*)")
     parser.add_argument("--solver", choices=SOLVERS, default=None,
                         help="Problem 1 solver (default: controller.solver)")
     parser.add_argument("--backend", choices=BACKENDS, default="python",
@@ -70,9 +77,9 @@ def _add_run_parser(subparsers: Any) -> None:
     parser.add_argument("--out", type=Path, default=None, metavar="FILE.json",
                         help="write the runs and the summary to this JSON file")
     parser.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
-                        help="progress bar on stderr (default: when stderr is a terminal)")
+                        help="progress bar (default: when stderr is a terminal)")
     parser.add_argument("--json", action="store_true",
-                        help="print the settings and the summary as JSON (the runs: --out)")
+                        help="print the settings and summary as JSON (runs: --out)")
     parser.set_defaults(handler=_cmd_run)
 
 
@@ -90,6 +97,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
         T_max=scenario.controller.T_max if args.T_max is None else args.T_max,
         robust_first_step=scenario.controller.robust_first_step and not args.paper,
         solver=args.solver or scenario.controller.solver,
+        interval_aware=scenario.controller.interval_aware or args.plan_for_interval,
+        interval_budget=(scenario.controller.interval_budget if args.interval_budget is None
+                         else args.interval_budget),
+        interval_budget_basis=(args.interval_budget_basis
+                               or scenario.controller.interval_budget_basis),
     )
     runs = scenario.simulation.runs if args.runs is None else args.runs
     seed = scenario.simulation.seed if args.seed is None else args.seed
@@ -118,6 +130,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
                      "model_hash": scenario.model_hash(), "source": scenario.source},
         "controller": {"K": controller_settings.K, "T_max": controller_settings.T_max,
                        "robust_first_step": controller_settings.robust_first_step,
+                       "interval_aware": controller_settings.interval_aware,
+                       "interval_budget": controller_settings.interval_budget,
+                       "interval_budget_basis": controller_settings.interval_budget_basis,
                        "mode": mode, "solver": controller_settings.solver,
                        "backend": args.backend},
         "simulation": {"disturbance": disturbance, "runs": runs, "seed": seed,
@@ -146,6 +161,9 @@ def format_run_summary(scenario: Any, document: dict[str, Any]) -> str:
     c, sim, summary = document["controller"], document["simulation"], document["summary"]
     events = ", ".join(f"{k}: {v}" for k, v in summary["events"].items()) or "none"
     first_step = "robust first step" if c["robust_first_step"] else "paper (no robust step)"
+    if c.get("interval_aware") and c["robust_first_step"] and c["mode"] == "self_triggered":
+        basis = "" if c["interval_budget_basis"] == "plan" else ", of the run"
+        first_step += f", plan for the interval (budget {c['interval_budget']:g}{basis})"
     return "\n".join([
         f"scenario    {scenario.name}: {c['mode']}, {first_step}, K = {c['K']:g}, "
         f"T_max = {c['T_max']}",

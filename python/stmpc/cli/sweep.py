@@ -19,12 +19,14 @@ from stmpc.cli import argtypes
 from stmpc.cli.common import subparser
 from stmpc.errors import StmpcError
 from stmpc.problem.enums import BACKENDS, DISTURBANCE_MODELS, MODES
+from stmpc.problem.scenario import BUDGET_BASES
 
 #: The resume key of a run (see :data:`stmpc.io.results_db.RunKey`).
 RunKey = tuple
 
 # --------------------------------------------------------------------------- command line
 _THRESHOLDS = argtypes.comma_list(argtypes.nonnegative, "numbers >= 0")
+_BUDGETS = argtypes.comma_list(argtypes.nonnegative, "numbers >= 0")
 _TRIGGER_BOUNDS = argtypes.comma_list(argtypes.positive_int, "whole numbers >= 1")
 
 
@@ -45,12 +47,11 @@ def sweep_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
     parser.add_argument("--K", type=_THRESHOLDS, default=None,
                         help="thresholds, comma separated (default: controller.K)")
     parser.add_argument("--T-max", type=_TRIGGER_BOUNDS, default=None, dest="T_max",
-                        help="largest trigger intervals, comma separated (default: "
-                             "controller.T_max)")
+                        help="largest intervals, comma separated (default: T_max)")
     parser.add_argument("--runs", type=argtypes.nonnegative_int, default=None,
                         help="seeds per cell (default: simulation.runs)")
     parser.add_argument("--seed", type=argtypes.nonnegative_int, default=None,
-                        help="first seed; runs use seed, seed+1, ... (default: simulation.seed)")
+                        help="seeds SEED, SEED+1, ... (default: simulation.seed)")
     parser.add_argument("--mode", type=argtypes.choice_list(MODES), default=["self_triggered"],
                         help="self_triggered, periodic, open_loop (comma separated; T_max "
                              "does not change periodic and open-loop runs)")
@@ -59,10 +60,17 @@ def sweep_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
                         help="uniform, vertex, zero, adversarial (comma separated; default: "
                              "simulation.disturbance)")
     parser.add_argument("--robust-first-step", choices=("on", "off", "both"), default=None,
-                        help="DESIGN.md §3.7 constraint (default: controller setting)")
+                        help="the §3.7 constraint (default: controller setting)")
+    parser.add_argument("--plan-for-interval", action="store_true",
+                        help="longer intervals within a cost budget (§3.10)")
+    parser.add_argument("--interval-budget", type=_BUDGETS, default=None, metavar="EPS",
+                        help="cost ≤ (1+EPS)·J*, comma separated (default: scenario)")
+    parser.add_argument("--budget-basis", choices=BUDGET_BASES, default=None, metavar="B",
+                        dest="interval_budget_basis",
+                        help="J* of: plan (default) or run (spent cost + J*)")
     parser.add_argument("--out", type=Path, default=None, metavar="RESULTS",
-                        help="results database, e.g. results/sweep.sqlite (.sqlite appended "
-                             "when there is no suffix; resumed when present)")
+                        help="results database, e.g. results/sweep.sqlite (resumed when "
+                             "present; .sqlite added when there is no suffix)")
     parser.add_argument("--backend", choices=BACKENDS, default="python",
                         help="set backend for beliefs and checks (default python)")
     parser.add_argument("--workers", type=int, default=None,
@@ -140,7 +148,7 @@ def sweep_main(argv: Sequence[str] | None = None, *,
 
 def _sweep_command(args: argparse.Namespace, keys: set[RunKey]) -> int:
     """The body of :func:`sweep_main`; fills ``keys`` with the sweep's run keys first."""
-    from stmpc.experiments.grid import Sweep, config_hash, run_key
+    from stmpc.experiments.grid import Sweep, config_hash, interval_aware_sweep, run_key
     from stmpc.experiments.summary import format_summary_table, summarize_cells
     from stmpc.experiments.sweep import run_sweep
     from stmpc.io.scenario_file import load_scenario
@@ -154,6 +162,9 @@ def _sweep_command(args: argparse.Namespace, keys: set[RunKey]) -> int:
     sweep = Sweep.grid(args.K or [c.K], args.T_max or [c.T_max], range(first, first + runs),
                        modes=args.mode, robust_first_step=robust,
                        disturbances=args.disturbance or [s.disturbance])
+    if args.plan_for_interval or c.interval_aware:
+        sweep = interval_aware_sweep(sweep, args.interval_budget or [c.interval_budget],
+                                     args.interval_budget_basis or c.interval_budget_basis)
     chash = config_hash(scenario)
     keys.update(run_key(scenario.name, chash, cell, seed)
                 for cell in sweep.cells for seed in sweep.seeds)

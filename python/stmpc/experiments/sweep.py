@@ -125,7 +125,7 @@ class SweepOutcome:
 def record_of(scenario_name: str, chash: str, cell: Cell, run: Any) -> RunRecord:
     """The CSV record of a :class:`~stmpc.control.results.RunResult` of ``cell``."""
     return RunRecord(
-        scenario=scenario_name, config_hash=chash, mode=cell.mode,
+        scenario=scenario_name, config_hash=chash, mode=cell.key_mode,
         robust_first_step=cell.robust_first_step, K=cell.K, T_max=cell.T_max,
         seed=int(run.seed), disturbance=cell.disturbance, samples=int(run.samples),
         mean_interval=float(run.mean_interval), cost=float(run.cost),
@@ -154,8 +154,8 @@ _MAX_CONTROLLERS = 32
 def _controller_for(job: _Job):
     from stmpc.control.closed_loop import SelfTriggeredController
 
-    key = (job.chash, job.scenario.name, job.cell.mode, job.cell.robust_first_step, job.cell.K,
-           job.cell.T_max, job.backend)
+    key = (job.chash, job.scenario.name, job.cell.key_mode, job.cell.robust_first_step,
+           job.cell.K, job.cell.T_max, job.backend)
     controller = _CONTROLLERS.get(key)
     if controller is None:
         cell = job.cell
