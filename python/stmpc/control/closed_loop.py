@@ -473,10 +473,11 @@ class SelfTriggeredController:
         result = choice.trigger
         trace.reasons[-1] = result.reason
         trace.interval_plans.append(IntervalPlanRecord(t, choice.k, tau, result.tau,
-                                                       choice.cost, choice.bound))
+                                                       choice.cost, choice.bound,
+                                                       choice.j_star))
         trace.event(t, "interval_plan",
-                    f"targets over k = {choice.k} steps: τ {tau} → {result.tau} at cost "
-                    f"{choice.cost:.6g} ≤ (1+ε)·J* = {choice.bound:.6g}")
+                    f"k = {choice.k}, tau {tau} -> {result.tau}, cost {choice.cost!r} <= "
+                    f"bound {choice.bound!r}, J* {choice.j_star!r}")
         return choice.inputs, result.tau, result.belief
 
     def _interval(self, t: int, x: np.ndarray, indices: frozenset[int], planned: np.ndarray,
@@ -531,7 +532,8 @@ class _RunState:
 class IntervalPlanRecord:
     """One trigger at which the interval-aware plan was applied (DESIGN.md §3.10): instant
     ``t``, the steps ``k`` its targets cover, the default interval ``tau_default`` and the
-    realised ``tau``, its ``cost`` and the budget ``bound = (1 + ε)·J*``."""
+    realised ``tau``, its ``cost``, the budget ``bound`` (``(1 + ε)·J*``, or ``(1 + ε)·(c + J*)
+    − c`` relative to the run) and Problem 1's optimum ``j_star``."""
 
     t: int
     k: int
@@ -539,6 +541,7 @@ class IntervalPlanRecord:
     tau: int
     cost: float
     bound: float
+    j_star: float
 
 
 class _Trace:

@@ -70,7 +70,8 @@ class IntervalChoice:
 
     ``inputs`` ``(T − t, m)`` and ``trigger`` (its trigger procedure's answer) are the plan to
     apply when ``accepted`` (else ``None``); ``k``: the number of steps the accepted plan's targets
-    cover; ``cost`` its cost and ``bound = (1 + ε)·J*`` the budget; ``solves``: the extra
+    cover; ``cost`` its cost, ``bound`` the budget and ``j_star`` Problem 1's optimum
+    ``J*``; ``solves``: the extra
     Problem 1 solves; ``solve_time`` and ``trigger_time`` (s) what they and the extra trigger
     procedures took.
     """
@@ -84,6 +85,7 @@ class IntervalChoice:
     solves: int
     solve_time: float
     trigger_time: float
+    j_star: float = float("nan")
 
 
 class IntervalPlanner:
@@ -181,7 +183,7 @@ class IntervalPlanner:
         tau0 = default_trigger.tau
         J_star = float(self.scenario.cost.evaluate(default))
         bound = (1.0 + budget) * (spent + J_star) - spent
-        none = IntervalChoice(False, None, None, tau0, J_star, bound, 0, 0.0, 0.0)
+        none = IntervalChoice(False, None, None, tau0, J_star, bound, 0, 0.0, 0.0, J_star)
         if tau0 >= k_max:
             return none
         steps = self.targets(t, x, indices, default, k_max)
@@ -219,13 +221,14 @@ class IntervalPlanner:
                 else:
                     hi = mid - 1
         if found is None:
-            return IntervalChoice(False, None, None, tau0, J_star, bound, solves, spent, 0.0)
+            return IntervalChoice(False, None, None, tau0, J_star, bound, solves, spent, 0.0,
+                                  J_star)
         inputs = np.asarray(found.inputs, dtype=float)[:T - t]
         start = time.perf_counter()
         judged_result = trigger_time(t, x, indices, inputs, self.context, T_max, T)
         judged = time.perf_counter() - start
         if judged_result.tau <= tau0:
             return IntervalChoice(False, None, judged_result, found_k, float(found.cost), bound,
-                                  solves, spent, judged)
+                                  solves, spent, judged, J_star)
         return IntervalChoice(True, inputs, judged_result, found_k, float(found.cost), bound,
-                              solves, spent, judged)
+                              solves, spent, judged, J_star)
