@@ -5,7 +5,11 @@ controller modes — the default one (robust first step on, DESIGN.md §3.7) and
 (off) — with the paper's τ̄ and the relative difference, satisfaction rate, mean cost and
 infeasibility events per cell and mode. Baselines per K: periodic MPC (observe and re-solve
 at every instant; recorded with ``T_max = 1``) and the open-loop plan (solve once at t = 0;
-recorded with ``T_max = T``), both with the scenario's robust-first-step setting.
+recorded with ``T_max = T``), both with the scenario's robust-first-step setting. The
+interval-aware controller (DESIGN.md §3.10) in the same eight cells, for each budget of
+``--interval`` (default ``0.1,0.3:run``: ε = 0.1 of Problem 1's optimum, ε = 0.3 of the run's
+projected cost): samples per run against the limit ⌈T/T_max⌉ and mean cost against the
+default controller's in the same cell.
 
 τ̄ of a cell is the mean over its runs of each run's mean interval between trigger instants
 (the last interval ending at T).
@@ -40,14 +44,31 @@ CSV_COLUMNS = ("controller", "robust_first_step", "T_max", "K", "runs", "tau_pap
                "mean_interval", "diff_pct", "samples", "mean_cost", "std_cost",
                "satisfaction_rate", "infeasible_events", "runs_with_infeasible", "events")
 
+#: The interval-aware controllers of the table: (budget ε, basis), DESIGN.md §3.10.
+INTERVAL_CONFIGS = ((0.1, "plan"), (0.3, "run"))
 
-def table_sweep(scenario, runs: int, disturbance: str, seed: int = 0):
-    """The :class:`~stmpc.experiments.sweep.Sweep` of Table I and its baselines."""
+
+def parse_interval(text: str) -> tuple[tuple[float, str], ...]:
+    """``"0.1,0.3:run"`` → ``((0.1, "plan"), (0.3, "run"))`` (``""``: none)."""
+    out = []
+    for item in filter(None, (p.strip() for p in text.split(","))):
+        eps, _, basis = item.partition(":")
+        out.append((float(eps), basis or "plan"))
+    return tuple(out)
+
+
+def table_sweep(scenario, runs: int, disturbance: str, seed: int = 0,
+                interval: Sequence[tuple[float, str]] = INTERVAL_CONFIGS):
+    """The :class:`~stmpc.experiments.sweep.Sweep` of Table I, its baselines and the
+    interval-aware cells."""
     from stmpc.experiments.grid import Cell, Sweep
 
     robust = scenario.controller.robust_first_step
     cells = [Cell(K, T_max, "self_triggered", mode, disturbance)
              for mode in (True, False) for T_max, K, _ in PAPER_TABLE]
+    cells += [Cell(K, T_max, "self_triggered", True, disturbance, interval_budget=eps,
+                   interval_basis=basis)
+              for eps, basis in interval for T_max, K, _ in PAPER_TABLE]
     for K in sorted({K for _, K, _ in PAPER_TABLE}):
         cells.append(Cell(K, 1, "periodic", robust, disturbance))
         cells.append(Cell(K, scenario.horizon, "open_loop", robust, disturbance))
@@ -86,6 +107,12 @@ def table_rows(summary: Sequence[Mapping[str, Any]], horizon: int) -> list[dict[
             for s in summary:
                 if s["mode"] == mode and s["K"] == K and s["T_max"] == T_max:
                     rows.append(row(s, None, ""))
+    modes = sorted({s["mode"] for s in summary if s["mode"].startswith("interval_aware(")})
+    for mode in modes:
+        for T_max, K, tau in PAPER_TABLE:
+            s = index.get((mode, True, K, T_max))
+            if s is not None:
+                rows.append(row(s, tau, T_max))
     return rows
 
 
@@ -107,9 +134,40 @@ def _other_events(row: Mapping[str, Any]) -> str:
     return ", ".join(other) or "-"
 
 
+def interval_markdown(rows: Sequence[Mapping[str, Any]], horizon: int) -> list[str]:
+    """The interval-aware table: per cell, samples per run against ⌈T/T_max⌉ and mean cost
+    against the default controller's (robust first step on), for each interval-aware mode."""
+    by = {(r["controller"], r["robust_first_step"], r["K"], r["T_max"]): r for r in rows}
+    modes = list(dict.fromkeys(r["controller"] for r in rows
+                               if r["controller"].startswith("interval_aware(")))
+    if not modes:
+        return []
+    head = " | ".join(f"{m}: samples / cost ratio / satisfied" for m in modes)
+    lines = ["", "### Plan for the interval (DESIGN.md §3.10)", "",
+             "Samples per run against the limit ⌈T/T_max⌉; cost ratio = mean cost / the "
+             "default controller's mean cost in the same cell.", "",
+             f"| T_max | K | ⌈T/T_max⌉ | default: samples / cost | {head} |",
+             "|---|---|---|---|" + "---|" * len(modes)]
+    for T_max, K, _ in PAPER_TABLE:
+        base = by.get(("self_triggered", True, K, T_max))
+        if base is None:
+            continue
+        limit = -(-horizon // T_max)
+        cells = []
+        for mode in modes:
+            r = by.get((mode, True, K, T_max))
+            cells.append("-" if r is None else
+                         f"{r['samples']:.2f} ({100 * (r['samples'] / limit - 1):+.0f}%) / "
+                         f"{r['mean_cost'] / base['mean_cost']:.3f} / "
+                         f"{_pct(r['satisfaction_rate'])}")
+        lines.append(f"| {T_max} | {K:g} | {limit} | {base['samples']:.2f} / "
+                     f"{base['mean_cost']:.4f} | " + " | ".join(cells) + " |")
+    return lines
+
+
 def format_markdown(rows: Sequence[Mapping[str, Any]], *, runs: int, disturbance: str,
                     wall_time: float | None = None, workers: int | None = None,
-                    cpu_time: float | None = None) -> str:
+                    cpu_time: float | None = None, horizon: int = 20) -> str:
     """Table I (both controller modes side by side) and the baseline table, in Markdown."""
     by = {(r["controller"], r["robust_first_step"], r["K"], r["T_max"]): r for r in rows}
     lines = [
@@ -155,6 +213,7 @@ def format_markdown(rows: Sequence[Mapping[str, Any]], *, runs: int, disturbance
             f"{ol['mean_cost']:.4f} | {_pct(ol['satisfaction_rate'])} | "
             f"{_events(per)} / {_events(ol)} |"
         )
+    lines += interval_markdown(rows, horizon)
     if wall_time is not None:
         lines += ["", f"Wall time {wall_time:.1f} s"
                   + (f" on {workers} worker processes" if workers else "")
@@ -181,6 +240,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=None,
                    help="worker processes (default: all cores; 1 = this process)")
     p.add_argument("--disturbance", choices=("uniform", "vertex", "zero"), default="uniform")
+    p.add_argument("--interval", type=parse_interval, default=INTERVAL_CONFIGS,
+                   help="interval-aware budgets EPS[:plan|run], comma separated (default "
+                        "0.1,0.3:run; '' for none)")
     p.add_argument("--out", type=Path, default=ROOT / "results", help="output folder")
     p.add_argument("--resume", action="store_true",
                    help="keep the runs already in <out>/table1_runs.sqlite (default: start "
@@ -207,7 +269,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     store = ResultsStore(args.out / "table1_runs.sqlite")
     if not args.resume:
         store.remove()
-    sweep = table_sweep(scenario, args.runs, args.disturbance, args.seed)
+    sweep = table_sweep(scenario, args.runs, args.disturbance, args.seed, args.interval)
     outcome = run_sweep(scenario, sweep, results=store.path, workers=args.workers,
                         progress=args.progress, cache_dir=args.cache_dir)
     export_csv(store.path, args.out / "table1_runs.csv")
@@ -215,7 +277,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     wall = time.perf_counter() - start
     workers = args.workers or os.cpu_count()
     text = format_markdown(rows, runs=args.runs, disturbance=args.disturbance, wall_time=wall,
-                           workers=workers, cpu_time=outcome.cpu_time)
+                           workers=workers, cpu_time=outcome.cpu_time,
+                           horizon=scenario.horizon)
     write_csv(args.out / "table1.csv", rows)
     (args.out / "table1.md").write_text(text, encoding="utf-8")
     print(text)

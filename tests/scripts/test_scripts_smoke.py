@@ -74,12 +74,16 @@ def test_table1_script_small_run(tmp_path, cache_dir):
     assert code == 0
     with open(tmp_path / "table1.csv", newline="") as handle:
         rows = list(csv.DictReader(handle))
-    assert len(rows) == 26 and tuple(rows[0]) == table1.CSV_COLUMNS
+    assert len(rows) == 26 + 8 * len(table1.INTERVAL_CONFIGS)
+    assert tuple(rows[0]) == table1.CSV_COLUMNS
+    assert {r["controller"] for r in rows[26:]} == {"interval_aware(0.1)",
+                                                    "interval_aware(0.3,run)"}
     periodic = [r for r in rows if r["controller"] == "periodic"]
     assert {float(r["samples"]) for r in periodic} == {20.0}
     text = (tmp_path / "table1.md").read_text()
     for T_max, K, tau in table1.PAPER_TABLE:
         assert f"| {T_max} | {K:g} | {tau:.2f} |" in text
+    assert "### Plan for the interval" in text
     assert (tmp_path / "table1_runs.csv").exists()
 
 
