@@ -47,6 +47,7 @@ nav:
   - The task language: task-language.md
   - The scenario format: scenario-format.md
   - How it works: how-it-works.md
+  - Plan for the interval: plan-for-interval.md
   - Examples: examples.md
   - Sweeps on a cluster: sweeps.md
   - Python API:

@@ -96,7 +96,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     summary = {(s["mode"], s["robust_first_step"], s["K"], s["T_max"]): s
                for s in summarize_cells(outcome.records)}
     rows = []
-    fig, ax = plt.subplots(figsize=(7.2, 4.6), dpi=150)
+    fig, ax = plt.subplots(figsize=(9.0, 4.6), dpi=150)
     markers = "os^vD<>ph*"
     for n, (label, _) in enumerate(curves):
         points = [summary.get((c.key_mode, c.robust_first_step, c.K, c.T_max)) for c in
@@ -106,9 +106,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             rows.append({"controller": label, **{k: p[k] for k in POINT_COLUMNS[1:]}})
         if not points:
             continue
-        style = "--" if "(plan)" in label else "-"
-        ax.plot([p["samples"] for p in points], [p["mean_cost"] for p in points], style,
-                marker=markers[n % len(markers)], label=label, alpha=0.85)
+        plan_basis = "(plan)" in label
+        ax.plot([p["samples"] for p in points], [p["mean_cost"] for p in points],
+                "--" if plan_basis else "-", marker=markers[n % len(markers)], label=label,
+                alpha=0.6 if plan_basis else 0.9, lw=0.9 if plan_basis else 1.5,
+                markersize=4 if plan_basis else 6)
         if label.startswith("robust first step"):
             for p in points:
                 ax.annotate(f"K={p['K']:g}", (p["samples"], p["mean_cost"]), fontsize=7,
@@ -117,11 +119,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     ax.axvline(limit, color="grey", lw=0.8, ls=":")
     ax.text(limit, ax.get_ylim()[1], f" ⌈T/T_max⌉ = {limit}", fontsize=7, va="top")
     ax.set_xscale("log")
+    ticks = sorted({limit, scenario.horizon, *range(limit, 2 * limit + 3)})
+    ax.set_xticks(ticks, [str(v) for v in ticks])
+    ax.minorticks_off()
     ax.set_xlabel("samples per run (log scale)")
     ax.set_ylabel("mean cost per run")
     ax.set_title(f"{scenario.name}: measurements against cost, T_max = {T_max}, "
                  f"{args.runs} runs a point, {dist} disturbances", fontsize=9)
-    ax.legend(fontsize=7, loc="best")
+    ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
     ax.grid(True, which="both", alpha=0.3)
     fig.tight_layout()
     args.out.mkdir(parents=True, exist_ok=True)
