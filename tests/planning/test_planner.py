@@ -232,9 +232,12 @@ def test_invalid_arguments_raise(drone_scenario):
         plan(sc, 0, sc.x0, frozenset({7}), 0.1)
     with pytest.raises(ValueError, match="K must be"):
         plan(sc, 0, sc.x0, indices, -0.1)
+    with pytest.raises(ValueError, match="first-input choice 0"):  # 21 inputs, but N·m = 20
+        plan(sc, 0, sc.x0, indices, 0.1,
+             first_input_choices=[[(np.ones((1, 21)), np.ones(1))]])
     with pytest.raises(ValueError, match="first-input choice 0"):
         plan(sc, 0, sc.x0, indices, 0.1,
-             first_input_choices=[[(np.ones((1, 2)), np.ones(1))]])
+             first_input_choices=[[(np.ones((2, 1)), np.ones(1))]])
     with pytest.raises(ValueError, match="solver"):
         PlannerSettings(solver="gurobi")
 
