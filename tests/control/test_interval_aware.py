@@ -222,3 +222,25 @@ def test_cell_key_distinguishes_interval_aware_runs():
     sweep = interval_aware_sweep(Sweep((plain, Cell(0.05, 1, "periodic")), (0,)), [0.05, 0.3])
     assert [c.key_mode for c in sweep.cells] == ["interval_aware(0.05)", "interval_aware(0.3)",
                                                  "periodic"]
+
+
+def test_command_line_run_and_sweep(tmp_path, capsys):
+    import json
+
+    from stmpc.cli import EXIT_OK, main
+
+    code = main(["run", "drone", "--K", "0.05", "--runs", "2", "--plan-for-interval",
+                 "--interval-budget", "0.3", "--budget-basis", "run", "--json",
+                 "--no-progress"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == EXIT_OK
+    c = out["controller"]
+    assert (c["interval_aware"], c["interval_budget"], c["interval_budget_basis"]) == \
+        (True, 0.3, "run")
+    assert out["summary"]["samples_per_run"] == 4.0
+    assert out["summary"]["events"].get("interval_plan", 0) > 0
+    code = main(["sweep", "drone", "--K", "0.05", "--runs", "1", "--plan-for-interval",
+                 "--interval-budget", "0.1,0.3", "--workers", "1", "--no-progress", "--json",
+                 "--out", str(tmp_path / "ia.sqlite")])
+    modes = {row["mode"] for row in json.loads(capsys.readouterr().out)["summary"]}
+    assert code == EXIT_OK and modes == {"interval_aware(0.1)", "interval_aware(0.3)"}
