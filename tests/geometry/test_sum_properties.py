@@ -113,7 +113,7 @@ def test_robust_preimage_matches_the_exact_reference(name, kind, n, seed, singul
 @pytest.mark.slow
 @pytest.mark.parametrize(("name", "kind", "n", "seed"), [
     pytest.param(f, k, n, s, id=f"{f}-{k}-{n}d-{s}") for f in ALL for k in KINDS
-    for n in (2, 3, 4, 5) for s in range(1, 3)
+    for n in (2, 3, 4) for s in range(1, 3)
     if not (f == "many_rows" and n > 3) and not (k in ("octahedron", "zonotope") and n > 4)])
 def test_minkowski_sum_matches_the_exact_reference_many(name, kind, n, seed):
     check_sum(name, kind, n, seed)

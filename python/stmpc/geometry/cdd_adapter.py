@@ -18,9 +18,10 @@ is therefore **validated** (DESIGN.md §3.9) before it is returned:
 * V → H (:func:`v_to_h`): every input point satisfies every row, every row is touched by a
   point, and every vertex of the rows is an input point (the same edge walk from the input
   points; every facet of the points' hull on a tight row when they are flat).
-* Canonicalisation (:func:`canonical_h`): every kept row (equalities included) is valid for
-  the input and every dropped row is implied by the rows kept — by validated vertices when the
-  input is bounded, by LPs otherwise; a row that fails is put back (a wrong equality dropped).
+* Canonicalisation (:func:`canonical_h`): every kept row (equalities included) holds on the
+  input's validated generators and every dropped row holds on those of the rows kept (points,
+  rays and lines, so unbounded sets too); a row that fails is put back (a wrong equality
+  dropped).
 * Redundancy removal in :func:`stmpc.geometry.ops.remove_redundancy`: a dropped row that
   touches the polytope is checked by :func:`restore_needed_rows`.
 
@@ -393,66 +394,49 @@ def v_to_h(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
                       lambda res: check_facets(V, *res), lambda: exact.v_to_h(V))
 
 
+def _violated(gens: tuple[np.ndarray, np.ndarray, np.ndarray], A: np.ndarray, b: np.ndarray,
+              eps: float) -> np.ndarray:
+    """Which unit rows ``a·x ≤ β`` fail somewhere on ``conv(points) + cone(rays) + span(lines)``:
+    at a point by more than ``eps``, along a ray or a line by more than ``10 EPS``."""
+    pts, rays, lines = gens
+    bad = np.zeros(len(A), dtype=bool)
+    if len(pts):
+        bad |= (pts @ A.T - b).max(axis=0) > eps
+    for D, both in ((rays, False), (lines, True)):
+        if len(D):
+            S = (D / np.linalg.norm(D, axis=1, keepdims=True)) @ A.T
+            bad |= S.max(axis=0) > 10 * EPS
+            if both:
+                bad |= S.min(axis=0) < -10 * EPS
+    return bad
+
+
 def _repair_canonical(A: np.ndarray, b: np.ndarray, A2: np.ndarray, b2: np.ndarray
                       ) -> tuple[np.ndarray, np.ndarray]:
     """``(A2, b2)`` checked against the input ``(A, b)`` and repaired.
 
-    A kept row that is not valid for the input (a wrong implicit equality) is dropped; an input
-    row not implied by the rows kept is added back. Then ``{A2 x ≤ b2} = {A x ≤ b}`` up to
-    the tolerance, at the cost of minimality where a repair was needed. When both sets are
-    bounded the test uses their validated vertices (precise to ``EPS``); otherwise LPs, which
-    HiGHS solves to its feasibility tolerance (~1e-7) only.
+    A kept row that does not hold on the input's validated generators (a wrong implicit
+    equality) is dropped; an input row that does not hold on the generators of the rows kept
+    is added back, until none is left. Then ``{A2 x ≤ b2} = {A x ≤ b}`` up to ``EPS`` (bounded
+    or not), at the cost of minimality where a repair was needed. (An LP check would be only as
+    precise as HiGHS' feasibility tolerance, ~1e-7.)
     """
-    Au, bu = _unit(A, b)
-    eps = _scale(bu)
     if len(A2) == 0:
         return A, b
-    bounded_in = h_to_v(A, b)
-    if not (len(bounded_in[1]) or len(bounded_in[2])):
-        return _repair_by_vertices(A, b, A2, b2, bounded_in[0], eps)
-    from stmpc.geometry.lp import maximize_many
-
-    A2u, b2u = _unit(A2, b2)
-    valid, st = maximize_many(A, b, A2u)
-    if "error" in st:
-        raise SolverError("LP failed while checking a canonical form")
-    if np.all(valid == -np.inf):  # the input is empty: any form of the empty set will do
-        return A2, b2
-    keep = valid <= b2u + eps
-    A2, b2 = A2[keep], b2[keep]
-    if len(A2) == 0:
-        return A, b
-    implied, st = maximize_many(A2, b2, Au)
-    if "error" in st:
-        raise SolverError("LP failed while checking a canonical form")
-    missing = ~(implied <= bu + eps)
-    if missing.any():
-        routes["repaired"] += 1
-        A2, b2 = np.vstack([A2, A[missing]]), np.concatenate([b2, b[missing]])
-    return A2, b2
-
-
-def _repair_by_vertices(A: np.ndarray, b: np.ndarray, A2: np.ndarray, b2: np.ndarray,
-                        V: np.ndarray, eps: float) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`_repair_canonical` for a bounded input with vertices ``V``: kept rows must hold
-    at every vertex of the input, input rows must hold at every vertex of the result (rows
-    put back until they do)."""
     Au, bu = _unit(A, b)
-    if len(V) == 0:
-        return A2, b2  # the input is empty: any form of the empty set will do
+    gens = h_to_v(A, b)
+    eps = _scale(bu, gens[0])
+    if len(gens[0]) == 0:  # the input is empty: the result must be too
+        return (A2, b2) if len(h_to_v(A2, b2)[0]) == 0 else (A, b)
     A2u, b2u = _unit(A2, b2)
-    keep = (V @ A2u.T - b2u).max(axis=0) <= eps
+    keep = ~_violated(gens, A2u, b2u, eps)
     if not keep.all():
         routes["repaired"] += 1
     A2, b2 = A2[keep], b2[keep]
     for _ in range(len(A)):
         if len(A2) == 0:
             return A, b
-        pts, rays, lines = h_to_v(A2, b2)
-        if len(rays) or len(lines):
-            missing = np.ones(len(A), dtype=bool)  # unbounded: put every row back
-        else:
-            missing = (pts @ Au.T - bu).max(axis=0, initial=-np.inf) > eps
+        missing = _violated(h_to_v(A2, b2), Au, bu, eps)
         if not missing.any():
             return A2, b2
         routes["repaired"] += 1
