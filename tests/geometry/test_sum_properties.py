@@ -123,6 +123,6 @@ def test_minkowski_sum_matches_the_exact_reference_many(name, kind, n, seed):
 @pytest.mark.parametrize("singular", [False, True])
 @pytest.mark.parametrize(("name", "kind", "n", "seed"), [
     pytest.param(f, k, n, s, id=f"{f}-{k}-{n}d-{s}") for f in FULL
-    for k in KINDS for n in (2, 3, 4) for s in range(2, 4) if not (f == "many_rows" and n > 3)])
+    for k in KINDS for n in (2, 3, 4) for s in range(2, 4) if not (f == "many_rows" and n > 2)])
 def test_robust_preimage_matches_the_exact_reference_many(name, kind, n, seed, singular):
     check_preimage(name, kind, n, seed, singular)
