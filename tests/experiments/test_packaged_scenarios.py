@@ -42,8 +42,9 @@ def test_unknown_name_lists_the_packaged_scenarios(tmp_path, monkeypatch):
     with pytest.raises(ScenarioError) as info:
         load_scenario("dron")
     assert info.value.key == "dron"
-    assert "no such scenario file (nor a packaged scenario: drone, planar" in info.value.reason
-    with pytest.raises(ScenarioError, match="packaged: drone, planar"):
+    assert "no such scenario file (nor a packaged scenario: " in info.value.reason
+    assert all(name in info.value.reason for name in scenarios.names())
+    with pytest.raises(ScenarioError, match="packaged: .*drone, planar"):
         scenarios.path("dron")
     with pytest.raises(ScenarioError) as info:  # a path with a folder is a file name only
         load_scenario("some/where.toml")
@@ -54,8 +55,9 @@ def test_cli_lists_scenarios_and_runs_one_by_name(tmp_path, monkeypatch, capsys)
     monkeypatch.chdir(tmp_path)
     assert main(["scenarios", "--paths"]) == 0
     out = capsys.readouterr().out.splitlines()
-    assert out[0].startswith("drone ") and "Vertical drone" in out[0]
-    assert out[1].strip() == str(scenarios.path("drone"))
+    at = next(i for i, line in enumerate(out) if line.startswith("drone "))
+    assert "Vertical drone" in out[at]
+    assert out[at + 1].strip() == str(scenarios.path("drone"))
     assert any(line.startswith("planar ") for line in out)
     assert main(["check", "drone"]) == 0
     assert "scenario   drone  (drone)" in capsys.readouterr().out

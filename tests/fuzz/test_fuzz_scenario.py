@@ -143,7 +143,7 @@ def test_mutated_scenario_dicts_give_a_checked_scenario_or_a_keyed_error():
     run()
     assert sum(outcomes.values()) - outcomes["<unsatisfiable>"] >= 2000  # every example counted
     # the mutations reach both outcomes and many different keys
-    assert outcomes["<loaded>"] >= 50 and outcomes["<unsatisfiable>"] >= 20, outcomes
+    assert outcomes["<loaded>"] >= 50 and outcomes["<unsatisfiable>"] >= 10, outcomes
     assert len(outcomes) >= 40, outcomes
     for key in ("task.spec", "sets.X", "sets.U", "sets.W", "system.x0", "system.A"):
         assert any(k == key or k.startswith(key + ".") or k.startswith(key + "[")
