@@ -35,7 +35,7 @@ def check_vertices(name: str, n: int, seed: int) -> None:
     tol = _tol(V, ref)
     assert outside(P.A, P.b, V) <= tol  # nothing outside P
     assert support_gap(ref, P.A, P.b, V) <= 10 * tol  # no vertex lost
-    R = ops.remove_redundancy(HPolytope(P.A, P.b))
+    R = ops.remove_redundancy(HPolytope(P.A, P.b), method="vertices")  # the exact route
     assert R.vertices is not None
     assert outside(R.A, R.b, ref) <= tol  # R ⊇ P
     assert outside(P.A, P.b, exact_vertices(R)) <= tol  # R ⊆ P
