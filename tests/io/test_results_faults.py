@@ -315,3 +315,26 @@ def test_ctrl_c_inside_an_append_keeps_nothing_of_the_run_and_the_store_goes_on(
         store.append(record(2), run_of(2))  # the sweep's grace period still writes
     assert sorted(k[-1] for k in store.records()) == [0, 2]
     assert integrity(store.path) == [("ok",)]
+
+
+def test_a_table_left_without_its_header_stamp_is_taken_as_ours(tmp_path):
+    """Regression: a sweep killed while creating its database left the runs table without
+    application_id / user_version; the resumed sweep refused its own file."""
+    import sqlite3
+
+    from stmpc.io import results_db
+
+    path = tmp_path / "runs.sqlite"
+    with results_db.ResultsStore(path):
+        pass
+    db = sqlite3.connect(path, isolation_level=None)
+    db.execute("PRAGMA application_id=0")
+    db.execute("PRAGMA user_version=0")
+    db.close()
+    store = results_db.ResultsStore(path)
+    assert store.records() == {}
+    with store:
+        pass
+    db = sqlite3.connect(path)
+    assert db.execute("PRAGMA application_id").fetchone()[0] == results_db.APPLICATION_ID
+    db.close()

@@ -312,6 +312,11 @@ class ResultsStore:
         tables = [r[0] for r in db.execute("SELECT name FROM sqlite_master WHERE type='table'")]
         if app == 0 and version == 0 and not tables:
             return False
+        if app == 0 and version == 0 and tables == ["runs"] and tuple(
+                r[1] for r in db.execute("PRAGMA table_info(runs)")) == _TABLE_COLUMNS:
+            # our table without the header stamp: a writer killed while creating the file
+            # (seen in WAL mode); the schema is ours, :meth:`open` stamps it
+            return True
         if app != APPLICATION_ID:
             raise StmpcError(f"{self.path} is an SQLite database of another application "
                              f"(application_id {app:#x}, tables {', '.join(tables) or 'none'}), "
@@ -414,6 +419,9 @@ class ResultsStore:
             self._db.execute("PRAGMA journal_mode=WAL")
             if not exists:
                 self._create()
+            elif self._db.execute("PRAGMA application_id").fetchone()[0] == 0:
+                self._db.execute(f"PRAGMA application_id={APPLICATION_ID}")
+                self._db.execute(f"PRAGMA user_version={SCHEMA_VERSION}")
             if self.synchronous.upper() not in ("FULL", "NORMAL", "EXTRA"):
                 raise StmpcError(f"ResultsStore.synchronous must be FULL, NORMAL or EXTRA, "
                                  f"got {self.synchronous!r}")
