@@ -181,6 +181,11 @@ class SelfTriggeredController:
         x0 = self._checked_state(0, x0)
         self.backend.drain_faults()
         self._state = _RunState(indices=self.form.all_indices)
+        faults = self.feasible_sets.faults if self.feasible_sets is not None else []
+        if faults:
+            self._state.trace.event(0, "numerical_fallback",
+                                    f"feasible sets: {len(faults)} failed set operation(s) read "
+                                    f"the inner way, first: {faults[0]}")
         return self._decide(0, x0)
 
     def measure(self, t: int, x: np.ndarray | None) -> Decision:
@@ -287,7 +292,12 @@ class SelfTriggeredController:
                         tuple(trace.events[first_event:]), tuple(sorted(state.indices)))
 
     def _faults_to_events(self, t: int) -> None:
-        for fault in self.backend.drain_faults():
+        faults = self.backend.drain_faults()
+        if self.robust is not None:
+            faults += self.robust.faults.drain()
+        if self.context is not None and isinstance(self.context.feasible_sets, InwardSets):
+            faults += self.context.feasible_sets.faults.drain()
+        for fault in faults:
             self._state.trace.event(t, "numerical_fallback", fault)
 
     # ----------------------------------------------------------------- pieces of a step

@@ -26,6 +26,7 @@ from stmpc.errors import SolverError
 from stmpc.geometry import ops
 from stmpc.geometry.lp import solve_lp
 from stmpc.geometry.polytope import HPolytope
+from stmpc.reach.fault_log import FaultLog
 from stmpc.reach.feasible_sets import FeasibleSets
 from stmpc.tolerances import SAFETY_MARGIN, TARGET_MARGIN, depth, shrink_rows
 
@@ -49,14 +50,24 @@ class RobustStep:
         self.sets = feasible_sets
         self.margin = float(margin)
         self._shrunk: dict[tuple[int, frozenset[int]], list[HPolytope]] = {}
+        #: Failed set operations read the safe way (:mod:`stmpc.reach.fault_log`).
+        self.faults = FaultLog()
 
     def targets(self, t: int, indices: frozenset[int]) -> list[HPolytope]:
         """``S_j ⊖ W`` for the members of ``𝔛_t^I`` (empty differences dropped)."""
         key = (t, frozenset(indices))
         if key not in self._shrunk:
             W = self.scenario.W
-            shrunk = [ops.pontryagin_difference(S, W) for S in self.sets.get(t, key[1])]
-            self._shrunk[key] = [S for S in shrunk if not ops.is_empty(S)]
+            kept = []
+            for S in self.sets.get(t, key[1]):
+                shrunk = self.faults.guard(
+                    "S ⊖ W", "target dropped", lambda S=S: ops.pontryagin_difference(S, W),
+                    lambda: None)
+                if shrunk is not None and not self.faults.guard(
+                        "emptiness test", "target dropped", lambda P=shrunk: ops.is_empty(P),
+                        lambda: True):
+                    kept.append(shrunk)
+            self._shrunk[key] = kept
         return self._shrunk[key]
 
     def choices(self, t: int, x: np.ndarray, nxt: frozenset[int], margin: float | None = None
@@ -83,8 +94,12 @@ class RobustStep:
             b_ub = np.concatenate([S.b - S.A @ (system.A @ x), U.b])
             c = np.zeros(m + 1)
             c[-1] = -1.0
-            res = solve_lp(c, A_ub, b_ub, bounds=[(None, None)] * m + [(None, 1.0)])
-            if res.status != "optimal":
+            res = self.faults.guard(
+                "deepest-step LP", "member skipped",
+                lambda c=c, A_ub=A_ub, b_ub=b_ub: solve_lp(c, A_ub, b_ub,
+                                                      bounds=[(None, None)] * m + [(None, 1.0)]),
+                lambda: None)
+            if res is None or res.status != "optimal":
                 continue
             u = np.asarray(res.x[:m], dtype=float)
             # the depth the returned u reaches (not the LP's own value)
@@ -129,6 +144,8 @@ class InwardSets:
         self.margin = float(margin)
         self.horizon = sets.horizon
         self._cache: dict[tuple[int, frozenset[int]], tuple[HPolytope, ...]] = {}
+        #: Failed set operations read the safe way (:mod:`stmpc.reach.fault_log`).
+        self.faults = FaultLog()
 
     def get(self, t: int, indices: frozenset[int]) -> tuple[HPolytope, ...]:
         """Members of ``𝔛_t^I`` shrunk by :attr:`margin` (``()`` when none keeps interior)."""
@@ -137,7 +154,8 @@ class InwardSets:
             out = []
             for S in self.sets.get(*key):
                 inner = HPolytope(S.A, shrink_rows(S.A, S.b, self.margin))
-                if not ops.has_interior(inner):
+                if not self.faults.guard("interior test", "member dropped",
+                                         lambda P=inner: ops.has_interior(P), lambda: False):
                     continue
                 if inner.dim <= ops.VERTEX_DIM:  # computed once here, not at every cover test
                     try:

@@ -118,7 +118,8 @@ def load_or_compute(scenario, cache_dir: Path | str | None = None, *, use_cache:
     names it and the sets are recomputed and the file rewritten (:func:`write_atomic`).
     Processes filling the same entry at once wait for the first one (a lock file beside it) and
     then load its result. When the folder cannot be written the sets are returned uncached,
-    with a warning.
+    with a warning. Sets whose computation read a failed set operation the safe way
+    (``sets.faults``, sound but smaller) are returned and not cached.
     """
     directory = Path(cache_dir) if cache_dir is not None else default_cache_dir()
     model_hash = scenario.model_hash()
@@ -139,6 +140,8 @@ def load_or_compute(scenario, cache_dir: Path | str | None = None, *, use_cache:
         if sets is not None:
             return sets
         sets = compute_feasible_sets(scenario, progress=progress)
+        if sets.faults:  # sound but smaller than they should be: recomputed next time
+            return sets
         body_doc = sets.to_json()
         body = json.dumps(body_doc, sort_keys=True).encode()
         try:

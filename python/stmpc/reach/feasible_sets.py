@@ -36,6 +36,7 @@ import numpy as np
 
 from stmpc.geometry import approx, ops
 from stmpc.geometry.polytope import HPolytope
+from stmpc.reach.fault_log import FaultLog
 from stmpc.reach.task_geometry import TaskGeometry
 from stmpc.tolerances import SAFETY_MARGIN, depth
 
@@ -71,6 +72,9 @@ class FeasibleSets:
     compute_time: float = 0.0
     from_cache: bool = False
     stats: dict[str, float] = field(default_factory=dict)
+    #: Set operations that failed during the recursion and were read the inner way
+    #: (:mod:`stmpc.reach.fault_log`); not kept in the cache.
+    faults: list[str] = field(default_factory=list)
 
     def get(self, t: int, indices: frozenset[int]) -> tuple[HPolytope, ...]:
         """Members of ``𝔛_t^I`` (``()`` when empty or ``I`` cannot occur at ``t``)."""
@@ -143,6 +147,11 @@ def compute_feasible_sets(scenario, progress: Callable[[int], None] | None = Non
     limit = MAX_ROWS_PER_DIM * form.dim if max_rows is None else max_rows
     member_limit = MAX_MEMBERS if max_members is None else max_members
     reduced: list[float] = []
+    faults = FaultLog()
+
+    def interior(P: HPolytope) -> bool:
+        return faults.guard("interior test", "no interior (dropped: inner)",
+                            lambda: ops.has_interior(P), lambda: False)
 
     def preimages_of(t: int, indices: frozenset[int]) -> list[HPolytope]:
         nonlocal n_rpre
@@ -150,13 +159,20 @@ def compute_feasible_sets(scenario, progress: Callable[[int], None] | None = Non
         if key not in preimages:
             out = []
             for S in members.get(key, ()):
-                pre = ops.preimage_robust(S, system.A, system.B, U, W)
+                pre = faults.guard("robust pre-image", "no pre-image (inner)",
+                                   lambda S=S: ops.preimage_robust(S, system.A, system.B, U, W),
+                                   lambda: None)
                 n_rpre += 1
+                if pre is None:
+                    continue
                 if limit and pre.n_constraints > limit:
-                    reduction = approx.inner_reduce(pre, limit)
-                    reduced.append(reduction.shrink)
-                    pre = reduction.polytope
-                if ops.has_interior(pre):
+                    reduction = faults.guard("size reduction", "exact pre-image kept",
+                                             lambda P=pre: approx.inner_reduce(P, limit),
+                                             lambda: None)
+                    if reduction is not None:
+                        reduced.append(reduction.shrink)
+                        pre = reduction.polytope
+                if interior(pre):
                     out.append(pre)
             preimages[key] = out
         return preimages[key]
@@ -176,17 +192,21 @@ def compute_feasible_sets(scenario, progress: Callable[[int], None] | None = Non
                     successors = preimages_of(t + 1, cell.outcome)
                 for base in current:
                     here = ops.intersection(base, cell.polytope)
-                    if not ops.has_interior(here):
+                    if not interior(here):
                         continue
                     for pre in successors:
                         candidate = ops.intersection(here, pre)
-                        if ops.has_interior(candidate):
-                            candidates.append(ops.remove_redundancy(candidate))
+                        if interior(candidate):
+                            candidates.append(faults.guard(
+                                "redundancy removal", "unreduced polytope kept",
+                                lambda c=candidate: ops.remove_redundancy(c),
+                                lambda c=candidate: c))
             computed[indices] = candidates
         # Monotone closure: whoever can complete I can complete any J ⊆ I.
         for indices, candidates in computed.items():
             extra = [p for bigger, ps in computed.items() if bigger > indices for p in ps]
-            kept = keep_largest(prune_contained(candidates + extra), member_limit)
+            kept = keep_largest(prune_contained(candidates + extra, faults), member_limit,
+                                faults)
             if kept:
                 members[(t, indices)] = tuple(kept)
         if progress is not None:
@@ -196,8 +216,10 @@ def compute_feasible_sets(scenario, progress: Callable[[int], None] | None = Non
         bar.close()
     elapsed = time.perf_counter() - start
     sets = FeasibleSets(T, members, scenario.model_hash(), elapsed)
+    sets.faults = faults.drain()
     sets.stats = {"preimages": float(n_rpre), "polytopes": float(sets.n_polytopes),
-                  "reduced": float(len(reduced)), "min_shrink": min(reduced, default=1.0)}
+                  "reduced": float(len(reduced)), "min_shrink": min(reduced, default=1.0),
+                  "faults": float(len(sets.faults))}
     return sets
 
 
@@ -228,21 +250,27 @@ def _stderr_is_terminal() -> bool:
         return False
 
 
-def _boxes(polytopes: list[HPolytope]) -> tuple[np.ndarray, np.ndarray]:
-    """Bounding boxes ``(lower, upper)``, shape ``(k, n)`` each (cached vertices or LPs)."""
+def _boxes(polytopes: list[HPolytope], faults: FaultLog | None = None
+           ) -> tuple[np.ndarray, np.ndarray]:
+    """Bounding boxes ``(lower, upper)``, shape ``(k, n)`` each (cached vertices or LPs); a box
+    whose LPs fail is ``(−∞, +∞)``."""
+    faults = FaultLog() if faults is None else faults
     lower, upper = [], []
     for p in polytopes:
         if p.vertices is not None and len(p.vertices):
             lower.append(p.vertices.min(axis=0))
             upper.append(p.vertices.max(axis=0))
         else:
-            lo, hi = ops.bounding_box(p)
+            unknown = (np.full(p.dim, -np.inf), np.full(p.dim, np.inf))
+            lo, hi = faults.guard("bounding box", "box unknown", lambda p=p: ops.bounding_box(p),
+                                  lambda u=unknown: u)
             lower.append(lo)
             upper.append(hi)
     return np.array(lower), np.array(upper)
 
 
-def keep_largest(polytopes: list[HPolytope], limit: int) -> list[HPolytope]:
+def keep_largest(polytopes: list[HPolytope], limit: int, faults: FaultLog | None = None
+                 ) -> list[HPolytope]:
     """At most ``limit`` members: the ones with the largest bounding-box volume.
 
     Dropping members of a union shrinks it, so this is a sound *inner* approximation of the
@@ -250,20 +278,28 @@ def keep_largest(polytopes: list[HPolytope], limit: int) -> list[HPolytope]:
     """
     if limit <= 0 or len(polytopes) <= limit:
         return polytopes
-    lower, upper = _boxes(polytopes)
+    lower, upper = _boxes(polytopes, faults)
     volume = np.sum(np.log(np.maximum(upper - lower, 1e-12)), axis=1)
     order = np.sort(np.argsort(-volume, kind="stable")[:limit])
     return [polytopes[i] for i in order]
 
 
-def prune_contained(polytopes: list[HPolytope]) -> list[HPolytope]:
+def prune_contained(polytopes: list[HPolytope], faults: FaultLog | None = None
+                    ) -> list[HPolytope]:
     """Drop every polytope contained in another of the list (the union is unchanged).
 
     Of two equal polytopes the first is kept. Pairs whose bounding boxes are not nested are
-    skipped before the exact test (a necessary condition, so nothing is pruned wrongly).
+    skipped before the exact test (a necessary condition, so nothing is pruned wrongly); a
+    containment test that fails reads "not contained" (both kept).
     """
+    faults = FaultLog() if faults is None else faults
+
+    def subset(p: HPolytope, q: HPolytope) -> bool:
+        return faults.guard("containment", "not contained (both kept)",
+                            lambda: ops.is_subset(p, q), lambda: False)
+
     if len(polytopes) > 8:
-        lower, upper = _boxes(polytopes)
+        lower, upper = _boxes(polytopes, faults)
         slack = 1e-7
         nested = np.all(lower[:, None, :] >= lower[None, :, :] - slack, axis=2) & \
             np.all(upper[:, None, :] <= upper[None, :, :] + slack, axis=2)
@@ -276,7 +312,7 @@ def prune_contained(polytopes: list[HPolytope]) -> list[HPolytope]:
             q = polytopes[j]
             if j == k:
                 continue
-            if ops.is_subset(p, q) and (j < k or not ops.is_subset(q, p)):
+            if subset(p, q) and (j < k or not subset(q, p)):
                 dominated = True
                 break
         if not dominated:

@@ -37,12 +37,7 @@ import numpy as np
 from stmpc.geometry.lp import maximize_many
 from stmpc.geometry.polytope import HPolytope
 from stmpc.reach.backend import SetBackend
-
-
-def _describe(exc: BaseException) -> str:
-    text = str(exc).strip().splitlines()
-    first = text[0][:160] if text else ""
-    return f"{type(exc).__name__}: {first}" if first else type(exc).__name__
+from stmpc.reach.fault_log import describe as _describe
 
 
 def _support_lp(P: HPolytope, D: np.ndarray) -> np.ndarray:

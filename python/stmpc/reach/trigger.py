@@ -78,7 +78,10 @@ def is_determinate(belief: Sequence[Piece], t: int, context: TriggerContext) -> 
     for first, second in combinations(belief, 2):
         if first.indices == second.indices:
             continue
-        certain = ops.overlap_certificate(first.polytope, second.polytope)
+        try:
+            certain = ops.overlap_certificate(first.polytope, second.polytope)
+        except Exception:  # noqa: BLE001 - undecided: the backend's guarded LP decides
+            certain = None
         if certain is False:
             continue
         overlap = backend.intersection(first.polytope, second.polytope)
