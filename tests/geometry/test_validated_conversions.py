@@ -208,3 +208,25 @@ def test_exact_facets_of_a_segment_and_a_triangle():
     assert np.all(np.any(np.array([[0.5, 0.6], [1.1, 1.1]]) @ A.T > b, axis=1))
     A, b = exact.v_to_h(np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [0.2, 0.2]]))
     assert len(A) == 3
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_cone_edges_equal_the_exact_extreme_rays(seed):
+    """The float edge directions of a degenerate vertex's cone are the exact ones (same set
+    of unit directions), on cones with more tight rows than the dimension."""
+    from stmpc.geometry.cdd_adapter import _cone_edges
+
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(2, 6))
+    k = n + int(rng.integers(1, 5))
+    # rows through a common vertex, all with a positive last coordinate: a pointed cone
+    A = rng.normal(size=(k, n))
+    A[:, -1] = np.abs(A[:, -1]) + 0.5
+    A /= np.linalg.norm(A, axis=1, keepdims=True)
+    E = _cone_edges(A)
+    rays, lines = exact.extreme_rays(exact._integer_rows(-A))
+    assert not lines
+    R = np.array([[float(x) for x in r] for r in rays], dtype=float).reshape(-1, n)
+    R /= np.linalg.norm(R, axis=1, keepdims=True)
+    assert E is not None and len(E) == len(R)
+    assert np.abs(E[:, None, :] - R[None, :, :]).max(axis=2).min(axis=1).max() < 1e-9

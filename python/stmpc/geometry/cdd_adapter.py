@@ -147,6 +147,42 @@ def _facets_on_rows(A: np.ndarray, b: np.ndarray, V: np.ndarray, eps: float) -> 
     return None
 
 
+#: Above this many ``(n − 1)``-subsets of a degenerate vertex's tight rows, its edge directions
+#: come from the exact double description instead of :func:`_cone_edges`.
+MAX_EDGE_SUBSETS = 4096
+
+
+def _cone_edges(AT: np.ndarray) -> np.ndarray | None:
+    """Unit edge directions of the pointed cone ``{e : A_T e ≤ 0}`` (``A_T`` unit rows of rank
+    ``n``), or ``None`` when there are too many row subsets to try.
+
+    Every extreme ray of a pointed cone in ``Rⁿ`` spans the null space of ``n − 1`` linearly
+    independent tight rows, so trying every ``(n − 1)``-subset (null vector by SVD, both signs,
+    kept when every row is ``≤ 10 EPS``) finds them all. Rounding can only add near-rays (the
+    tolerance admits them), never drop a true one; an added direction that is no edge ends away
+    from every known point and fails the check, sending the conversion to the next route.
+    """
+    from itertools import combinations
+    from math import comb
+
+    k, n = AT.shape
+    if n == 1:
+        return np.array([[1.0], [-1.0]])[np.all(np.array([[1.0], [-1.0]]) @ AT.T <= 10 * EPS,
+                                                axis=1)]
+    if comb(k, n - 1) > MAX_EDGE_SUBSETS:
+        return None
+    subsets = np.array(list(combinations(range(k), n - 1)))
+    _, S, Vt = np.linalg.svd(AT[subsets], full_matrices=True)
+    independent = S[:, -1] > 1e-9 * np.maximum(S[:, 0], 1e-300)
+    E = Vt[independent, -1, :]
+    E = np.vstack([E, -E])
+    E = E[np.all(E @ AT.T <= 10 * EPS, axis=1)]
+    if len(E) == 0:
+        return E
+    _, first = np.unique(np.round(E, 9), axis=0, return_index=True)
+    return E[np.sort(first)]
+
+
 def _graph_closed(A: np.ndarray, b: np.ndarray, V: np.ndarray, eps: float) -> str | None:
     """Whether every edge of ``{A x ≤ b}`` leaving a point of ``V`` ends at a point of ``V``
     (``A`` unit rows, ``V`` inside). The graph of a polytope is connected, so then ``V`` holds
@@ -198,12 +234,14 @@ def _graph_closed(A: np.ndarray, b: np.ndarray, V: np.ndarray, eps: float) -> st
         AT = A[tight[k]]
         if np.linalg.matrix_rank(AT, tol=1e-9) < n:
             continue
-        rays, lines = exact.extreme_rays(exact._integer_rows(-AT))
-        if lines:
-            continue
+        E = _cone_edges(AT)
+        if E is None:
+            rays, lines = exact.extreme_rays(exact._integer_rows(-AT))
+            if lines:
+                continue
+            E = np.array([[float(x) for x in r] for r in rays], dtype=float).reshape(-1, n)
+            E = E / np.linalg.norm(E, axis=1, keepdims=True)
         seen += 1
-        E = np.array([[float(x) for x in r] for r in rays], dtype=float).reshape(-1, n)
-        E = E / np.linalg.norm(E, axis=1, keepdims=True)
         rate = E @ A.T
         with np.errstate(divide="ignore", invalid="ignore"):
             t = np.where((rate > 1e-12) & ~tight[k][None, :], room[k][None, :] / rate, np.inf)
