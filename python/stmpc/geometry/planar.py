@@ -92,7 +92,9 @@ def minkowski(AP: np.ndarray, VP: np.ndarray, AQ: np.ndarray, VQ: np.ndarray, to
     """
     N, _ = dedupe_normals(np.vstack([AP, AQ]), np.zeros(len(AP) + len(AQ)))
     h = (VP @ N.T).max(axis=0) + (VQ @ N.T).max(axis=0)
-    sums = dedupe_points((VP[:, None, :] + VQ[None, :, :]).reshape(-1, 2), tol)
+    sums = (VP[:, None, :] + VQ[None, :, :]).reshape(-1, 2)
+    sums = sums[np.any(np.abs(sums @ N.T - h) <= tol, axis=1)]  # boundary points only
+    sums = dedupe_points(sums, tol)
     active = np.abs(sums @ N.T - h) <= tol
     edge = active.sum(axis=0) >= 2
     corner = active[:, edge].sum(axis=1) >= 2
