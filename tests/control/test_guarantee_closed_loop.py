@@ -16,8 +16,8 @@ disjunctive target touching another region; complex eigenvalues with a random-zo
 zonotope ``W``, a negation and a disjunctive ``G``.
 
 The default suite runs ``DEFAULT_RUNS`` (100) runs per scenario and model on the shipped
-scenarios and ``STRESS_RUNS`` (15) on each stress scenario (~0.1–0.2 s a run, plus 5–8 s of
-feasible sets each), to stay within tens of seconds of CPU; the ``slow`` suite runs
+scenarios and ``STRESS_RUNS`` (100) on each stress scenario (~0.04–0.2 s a run, plus 0.3–7 s
+of feasible sets each); the ``slow`` suite runs
 ``SLOW_RUNS`` (1,000; ``STMPC_SLOW_RUNS`` overrides) of each.
 """
 
@@ -34,7 +34,7 @@ from stmpc.io.cache import load_or_compute
 from stmpc.io.scenario_file import load_scenario
 
 DEFAULT_RUNS = {"drone": 100, "planar": 100}
-STRESS_RUNS = 15
+STRESS_RUNS = 100
 SLOW_RUNS = int(os.environ.get("STMPC_SLOW_RUNS", "1000"))
 MODELS = ("uniform", "vertex", "adversarial")
 STRESS = ("chain_octahedron", "unstable_hexagon", "rotation_zonotope", "spiral_zonotope3")

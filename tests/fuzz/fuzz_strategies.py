@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import datetime
 import math
+import os
 import re
 
 import numpy as np
@@ -30,9 +31,13 @@ from stmpc.spec.ast import (
 )
 from stmpc.spec.printing import format_state_formula, format_task
 
-#: 2,000 examples a target, reproducible (no example database, derandomized), no deadline.
+#: Examples a target: 300 in the default suite, 2,000 in CI's full fuzz run
+#: (``STMPC_FUZZ_EXAMPLES=2000``, see ``.ci/run``); reproducible (no example database,
+#: derandomized), no deadline.
+FUZZ_EXAMPLES = int(os.environ.get("STMPC_FUZZ_EXAMPLES", "300"))
+
 FUZZ = settings(
-    max_examples=2000,
+    max_examples=FUZZ_EXAMPLES,
     deadline=None,
     derandomize=True,
     database=None,

@@ -11,7 +11,16 @@ from __future__ import annotations
 
 import math
 
-from fuzz_strategies import FUZZ, NAMES, VALID_TASKS, grammar_text, mutated, state_texts, task_texts
+from fuzz_strategies import (
+    FUZZ,
+    FUZZ_EXAMPLES,
+    NAMES,
+    VALID_TASKS,
+    grammar_text,
+    mutated,
+    state_texts,
+    task_texts,
+)
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -77,7 +86,7 @@ def test_mutated_valid_tasks_give_a_usable_task_or_a_positioned_spec_error(text,
     check_task_is_usable(task, text, horizon)
 
 
-@settings(FUZZ, max_examples=500)
+@settings(FUZZ, max_examples=max(50, FUZZ_EXAMPLES // 4))
 @given(text=st.one_of(grammar_text(), st.sampled_from(VALID_TASKS)),
        horizon=st.one_of(horizons, bad_horizons), names=st.one_of(st.just(NAMES), bad_names))
 def test_bad_horizons_and_state_names_are_spec_errors(text, horizon, names):

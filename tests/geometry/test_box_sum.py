@@ -52,7 +52,8 @@ def test_inconsistent_inputs_are_refused():
     assert ops._box_sum_by_segments(A, b, outside, lower, upper, 1e-9) is None
 
 
-@pytest.mark.parametrize(("n", "m"), [(2, 1), (3, 2), (4, 2)])
+@pytest.mark.parametrize(("n", "m"), [(2, 1), (3, 2),
+                                      pytest.param(4, 2, marks=pytest.mark.slow)])
 def test_preimage_by_zonotope_equals_the_projection(n, m):
     rng = np.random.default_rng(40 + n)
     for _ in range(8):
