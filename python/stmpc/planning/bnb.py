@@ -56,7 +56,7 @@ from __future__ import annotations
 
 import time
 import weakref
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -135,18 +135,42 @@ class _Checker:
 
 
 def solve_bnb(inst: Problem1Instance, H: np.ndarray, *, gap: float = 1e-9,
-              deadline: float = float("inf"), guess: np.ndarray | None = None) -> BnbOutcome:
-    """Minimise ``½ uᵀHu`` over Problem 1 (``H`` ``(N·m, N·m)`` positive definite).
+              deadline: float = float("inf"), guess: np.ndarray | None = None,
+              f: np.ndarray | None = None, c: float = 0.0) -> BnbOutcome:
+    """Minimise ``½ uᵀHu + fᵀu + c`` over Problem 1 (``H`` ``(N·m, N·m)`` positive
+    definite; ``f`` ``(N·m,)``, default 0: a state cost's linear term,
+    :mod:`stmpc.planning.cost_terms`).
 
     ``deadline`` is a :func:`time.perf_counter` value after which the search stops; the
-    outcome's ``value`` is ``½ uᵀHu``. ``guess`` (``(N·m,)``, e.g. the previous plan shifted)
-    seeds the incumbent: the alternative of every disjunction closest to it is committed and
-    that one QP solved (see :func:`_seed`); the answer is exact with or without it.
+    outcome's ``value`` is ``½ uᵀHu + fᵀu + c``. The bounds of the module docstring hold
+    with the linear term too (the first-order condition at ``u*`` gives the same
+    inequality). ``guess`` (``(N·m,)``, e.g. the previous plan shifted) seeds the incumbent:
+    the alternative of every disjunction closest to it is committed and that one QP solved
+    (see :func:`_seed`); the answer is exact with or without it.
     """
     d = inst.n_vars
     H = np.asarray(H, dtype=float)
     qp, metric = _workspace(inst, H)
-    return _search(qp, inst, inst.A, inst.beta, d, gap, deadline, metric, guess)
+    qp.set_linear(np.zeros(d) if f is None else f)
+    solver = qp if c == 0.0 else _Offset(qp, float(c))
+    return _search(solver, inst, inst.A, inst.beta, d, gap, deadline, metric, guess)
+
+
+class _Offset:
+    """A QP workspace whose answers' values have the constant ``c`` added (so that the
+    search's relative gap is on ``J`` itself)."""
+
+    def __init__(self, qp: RowSwitchedQP, c: float):
+        self._qp = qp
+        self._c = c
+
+    @property
+    def solves(self) -> int:
+        return self._qp.solves
+
+    def solve(self, row_upper: np.ndarray, warm=None):
+        sol = self._qp.solve(row_upper, warm)
+        return replace(sol, value=sol.value + self._c) if sol.status == 1 else sol
 
 
 _WORKSPACES: dict[int, tuple] = {}  # id(A) -> (weakref to A, entry); dropped with A

@@ -73,6 +73,16 @@ class RowSwitchedQP:
         settings["primal_tol"] = PRIMAL_TOL
         self._model.settings = settings
 
+    def set_linear(self, f: np.ndarray) -> None:
+        """Replace the linear term ``f`` ``(d,)`` (a state cost's, per solve); a no-op when
+        it is unchanged."""
+        f = np.ascontiguousarray(f, dtype=float)
+        if np.array_equal(f, self._f):
+            return
+        self._f = f
+        if self._model is not None:
+            self._model.update(f=self._f)
+
     def solve(self, row_upper: np.ndarray, warm: np.ndarray | None = None) -> QPSolution:
         """Solve with ``A u ≤ row_upper`` (``+∞`` switches a row off); shape ``(R,)``.
 

@@ -127,7 +127,8 @@ class Problem1Instance:
     max-robustness solve; then ``β = β⁰ − margin·shift`` with the variable margin).
     ``viol0[r]`` bounds ``A[r]·u − β⁰[r]`` over every ``u`` satisfying the hard rows, so that
     ``viol0 + margin·shift`` is a valid big-M; ``slack0[r]`` bounds ``β⁰[r] − A[r]·u`` the
-    same way.
+    same way. ``dynamics``: the condensed dynamics the rows come from (for the cost's state
+    terms, :mod:`stmpc.planning.cost_terms`).
     """
 
     t: int
@@ -144,6 +145,7 @@ class Problem1Instance:
     n_hard: int
     steps: int
     m: int
+    dynamics: CondensedDynamics | None = None
 
     @property
     def beta(self) -> np.ndarray:
@@ -220,7 +222,7 @@ def instantiate(compiled: CompiledRows, x: np.ndarray, margin: float | None,
     return Problem1Instance(
         t=dyn.t, x=x, margin=margin, A=A, beta0=beta0, shift=shift, viol0=viol0, slack0=slack0,
         u_lower=dyn.u_lower, u_upper=dyn.u_upper, tree=tree, n_hard=h, steps=dyn.steps,
-        m=dyn.m,
+        m=dyn.m, dynamics=dyn,
     )
 
 

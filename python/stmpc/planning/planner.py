@@ -34,6 +34,8 @@ import numpy as np
 from stmpc.errors import SolverError
 from stmpc.planning.bnb import maximise_margin_bnb, solve_bnb
 from stmpc.planning.condensed import CondensedDynamics, condense
+from stmpc.planning.cost_terms import hessian as cost_hessian
+from stmpc.planning.cost_terms import linear_term
 from stmpc.planning.encoding import encode_formula
 from stmpc.planning.instance import (
     MARGIN_CAP,
@@ -85,13 +87,24 @@ class Planner:
         return self._rows[key]
 
     def hessian(self, t: int) -> np.ndarray:
-        """``H = 2·blockdiag(R, …, R)`` (``(N·m, N·m)``) so that ``½ uᵀHu = Σ_k u_kᵀ R u_k``."""
+        """``H`` ``(N·m, N·m)`` of the quadratic cost at ``t`` (cached): ``2·blockdiag(R, …,
+        R)`` so that ``½ uᵀHu = Σ_k u_kᵀ R u_k``, plus the state terms' ``Σ_k Γ_kᵀ(W_k +
+        W_kᵀ)Γ_k`` when the cost has them (:mod:`stmpc.planning.cost_terms`)."""
         if t not in self._hessian:
-            cost = self.scenario.cost
-            R = np.asarray(cost.weight(self.scenario.system.m), dtype=float)
-            N = self.scenario.horizon - t
-            self._hessian[t] = np.kron(np.eye(N), R + R.T)
+            self._hessian[t] = cost_hessian(self.scenario.cost, self.dynamics(t))
         return self._hessian[t]
+
+    def cost_of(self, t: int, x: np.ndarray, inputs: np.ndarray) -> float:
+        """``J`` of ``inputs`` ``(k, m)`` applied from ``(t, x_t = x)`` on the nominal states
+        they lead to (the state terms' ``x_{t+1} … x_{t+k}``; terminal weight when
+        ``t + k = T``)."""
+        cost = self.scenario.cost
+        inputs = np.asarray(inputs, dtype=float).reshape(-1, self.scenario.system.m)
+        if not cost.has_state_terms:
+            return float(cost.evaluate(inputs))
+        states = self.scenario.system.simulate(np.asarray(x, dtype=float), inputs)
+        return float(cost.evaluate(inputs, states, start=t,
+                                   final=t + inputs.shape[0] == self.scenario.horizon))
 
     # ----------------------------------------------------------------- solve
     def plan(self, t: int, x: np.ndarray, indices: frozenset[int], K: float, *,
@@ -162,8 +175,9 @@ class Planner:
                                deadline=deadline)
             status, u, nodes, gap, message = out.status, out.u, out.nodes, out.gap, ""
         elif solver == "bnb":
+            f, c = linear_term(self.scenario.cost, self.dynamics(inst.t), inst.x)
             out = solve_bnb(inst, self.hessian(inst.t), gap=settings.gap, deadline=deadline,
-                            guess=guess)
+                            guess=guess, f=f, c=c)
             status, u, nodes, gap, message = out.status, out.u, out.nodes, out.gap, ""
         else:
             from stmpc.planning.scip_adapter import solve_scip
@@ -243,7 +257,7 @@ class Planner:
             u = np.asarray(u, dtype=float).reshape(-1)
             inputs = u.reshape(N, m)
             states = self.dynamics(inst.t).states(inst.x, u)
-            cost = float(sc.cost.evaluate(inputs))
+            cost = float(sc.cost.evaluate(inputs, states, start=inst.t))
             rob = remaining_robustness(self.form, indices, states, inst.t)
             margin_rob = remaining_robustness_offset(self.form, indices, states, inst.t, K)
         return PlanResult(status=status, inputs=inputs, states=states, cost=cost,

@@ -12,7 +12,8 @@ From a :class:`~stmpc.planning.instance.Problem1Instance` (DESIGN.md §2, §4):
 * ``M_r`` is the instance's bound on ``A[r]·u − β[r]`` (interval arithmetic of the row over
   the bounding box of ``X``, computed once by LPs, and over the box of ``U``) — as tight as a
   box allows, never an arbitrary constant; an unbounded row uses an indicator constraint;
-* a quadratic cost ``Σ u_kᵀ R u_k`` through an epigraph variable, an L1 cost
+* a quadratic cost ``Σ u_kᵀ R u_k`` (with state terms: ``½ uᵀHu + fᵀu + c`` of
+  :mod:`stmpc.planning.cost_terms`) through an epigraph variable, an L1 cost
   ``Σ r·|u_k|`` through auxiliary variables ``a ≥ ±u``;
 * the max-robustness problem (a MILP) maximises a margin variable ``ρ`` that replaces ``K``.
 """
@@ -185,6 +186,8 @@ def _build(inst: Problem1Instance, cost: Cost | None, time_limit: float, gap: fl
                 model.addConsIndicator(row_lhs(r) <= rhs(r), binvar=on)
     if maximise:
         model.setObjective(rho, sense="maximize")
+    elif isinstance(cost, QuadraticInputCost) and cost.has_state_terms:
+        _state_cost_objective(model, u, inst, cost)
     elif isinstance(cost, QuadraticInputCost):
         R = cost.weight(inst.m)
         H = np.kron(np.eye(inst.steps), R)
@@ -203,6 +206,25 @@ def _build(inst: Problem1Instance, cost: Cost | None, time_limit: float, gap: fl
     else:
         raise ValueError(f"unsupported cost {type(cost).__name__}")
     return model, u, d
+
+
+def _state_cost_objective(model, u: list, inst: Problem1Instance,
+                          cost: QuadraticInputCost) -> None:
+    """The epigraph ``½ uᵀHu + fᵀu + c ≤ J`` of a cost with state terms, in the condensed
+    inputs (:mod:`stmpc.planning.cost_terms`), and ``min J``."""
+    from pyscipopt import quicksum
+
+    from stmpc.planning.cost_terms import quadratic_form
+
+    if inst.dynamics is None:
+        raise ValueError("a cost with state terms needs the instance's condensed dynamics")
+    form = quadratic_form(cost, inst.dynamics, inst.x)
+    H = 0.25 * (form.H + form.H.T)
+    epi = model.addVar("J", lb=None)  # J >= 0, but rounding may put c + ... a hair below
+    nz = np.argwhere(np.abs(H) > COEF_TOL)
+    quad = quicksum(float(H[i, j]) * u[i] * u[j] for i, j in nz)
+    model.addCons(quad + _linexpr(form.f, u) + float(form.c) <= epi)
+    model.setObjective(epi, sense="minimize")
 
 
 def _optimise(model, u: list, d: int) -> ScipOutcome:
