@@ -47,8 +47,15 @@ def box_bounds(poly: HPolytope) -> tuple[np.ndarray, np.ndarray] | None:
 
 def cost_text(cost: Any) -> str:
     if cost.kind == "quadratic":
-        return "quadratic, sum_k u_k' R u_k" + (" (R = I)" if cost.R is None else
+        text = "quadratic, sum_k u_k' R u_k" + (" (R = I)" if cost.R is None else
                                                 f" (R = {np.asarray(cost.R).tolist()})")
+        if cost.has_state_terms:
+            r = "0" if cost.reference is None else np.asarray(cost.reference).tolist()
+            text += (" + sum_k (x_k - r)' Q (x_k - r) + (x_T - r)' P (x_T - r)"
+                     f" (Q = {None if cost.Q is None else np.asarray(cost.Q).tolist()}, "
+                     f"P = {None if cost.terminal is None else np.asarray(cost.terminal).tolist()}"
+                     f", r = {r})")
+        return text
     return "l1, sum_k r . |u_k|" + ("" if cost.weights is None else
                                     f" (r = {np.asarray(cost.weights).tolist()})")
 

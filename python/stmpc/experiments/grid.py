@@ -17,6 +17,7 @@ from stmpc.errors import StmpcError
 from stmpc.io.results_db import (
     RunKey,
 )
+from stmpc.problem.cost import cost_key
 from stmpc.problem.enums import DISTURBANCE_MODELS as DISTURBANCES
 from stmpc.problem.enums import MODES
 from stmpc.problem.scenario import BUDGET_BASES, ControllerSettings, Scenario
@@ -136,16 +137,14 @@ def interval_aware_sweep(sweep: Sweep, budgets: Iterable[float], basis: str = "p
 
 def config_hash(scenario: Scenario) -> str:
     """First 16 hex digits of a SHA-256 of everything a run depends on besides its key:
-    :meth:`Scenario.model_hash` (dynamics, sets, task, horizon), ``x0``, the cost and the
-    solver settings (``solver``, ``time_limit``, ``gap``)."""
-    cost = scenario.cost
-    weight = getattr(cost, "R", None) if cost.kind == "quadratic" else getattr(cost, "weights",
-                                                                                None)
+    :meth:`Scenario.model_hash` (dynamics, sets, task, horizon), ``x0``, the cost
+    (:func:`~stmpc.problem.cost.cost_key`: a cost without state terms keeps its older key)
+    and the solver settings (``solver``, ``time_limit``, ``gap``)."""
     c = scenario.controller
     payload = {
         "model": scenario.model_hash(),
         "x0": np.asarray(scenario.x0, dtype=float).tolist(),
-        "cost": [cost.kind, None if weight is None else np.asarray(weight).tolist()],
+        "cost": cost_key(scenario.cost),
         "solver": [c.solver, c.time_limit, c.gap],
     }
     return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()[:16]

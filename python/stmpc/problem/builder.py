@@ -45,15 +45,28 @@ class Polytope:
 
 @dataclass(frozen=True)
 class Quadratic:
-    """The input cost ``Σ_t u_tᵀ R u_t`` (``R`` symmetric positive definite; default ``I``)."""
+    """The quadratic cost ``Σ_k u_kᵀ R u_k + Σ_{k≥1} (x_k − r_k)ᵀ Q (x_k − r_k) + (x_T − r_T)ᵀ
+    P (x_T − r_T)`` (:mod:`stmpc.problem.cost`).
+
+    ``R`` symmetric positive definite (default ``I``); ``Q`` and ``terminal`` (``P``)
+    symmetric positive semidefinite ``(n, n)``, or a number ``s`` (``s·I``) or the diagonal
+    (default: no state term); ``reference`` ``r``: ``n`` numbers or ``T + 1`` rows (default
+    the origin; needs ``Q`` or ``terminal``). Validated by the loader (``task.cost.Q``, …).
+    """
 
     R: Sequence[Sequence[float]] | None = None
+    Q: Sequence[Sequence[float]] | Sequence[float] | float | None = None
+    terminal: Sequence[Sequence[float]] | Sequence[float] | float | None = None
+    reference: Sequence[Sequence[float]] | Sequence[float] | None = None
 
     def to_entry(self) -> dict[str, Any] | str:
         """The scenario-format ``task.cost`` entry."""
-        if self.R is None:
-            return "quadratic"
-        return {"type": "quadratic", "R": np.asarray(self.R, dtype=float).tolist()}
+        entry: dict[str, Any] = {"type": "quadratic"}
+        for name in ("R", "Q", "terminal", "reference"):
+            value = getattr(self, name)
+            if value is not None:
+                entry[name] = _plain(value)
+        return "quadratic" if len(entry) == 1 else entry
 
 
 @dataclass(frozen=True)
@@ -126,6 +139,16 @@ def _set_entry(value: SetLike, key: str) -> dict[str, list]:
         return value.to_entry()
     raise ScenarioError(f"sets.{key}", "expected stmpc.Box, stmpc.Polytope or an HPolytope, "
                         f"got {type(value).__name__}")
+
+
+def _plain(value: Any) -> Any:
+    """A number, a list or a list of lists of floats, as the TOML format has them (what is
+    neither is left for the loader to reject)."""
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        return value
+    return float(array) if array.ndim == 0 else array.tolist()
 
 
 def _floats(values: Sequence[float]) -> list[float]:

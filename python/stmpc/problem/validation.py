@@ -33,6 +33,12 @@ The format (every table and key below; ``#`` marks optional entries)::
     cost = "quadratic"                   # optional: "quadratic" | "l1" |
                                          # {type = "quadratic", R = [[1.0]]} |
                                          # {type = "l1", weights = [1.0]}
+    # [task.cost]                        # or a table; quadratic with state terms:
+    # type = "quadratic"                 #   J = Σ u'Ru + Σ_{k>=1} (x_k-r_k)'Q(x_k-r_k)
+    # R = [[1.0]]                        #       + (x_T-r_T)'P(x_T-r_T)
+    # Q = [0.1, 0.0]                     # n x n PSD; a number s (s·I) or the diagonal
+    # terminal = 1.0                     # P, the weight on x_T; same forms as Q
+    # reference = [13.0, 0.0]            # r: n numbers, or T+1 rows (instants 0..T)
     [task.regions]                       # optional: names of state formulae, for plots
     A1 = "z in [12, 14]"
     [controller]                         # optional, defaults of ControllerSettings
@@ -176,7 +182,7 @@ def scenario_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Scena
             "task.horizon",
             f"{horizon} is shorter than the task, which looks at instant {task.end}",
         )
-    cost = _cost(task_data.get("cost", "quadratic"), "task.cost", inputs)
+    cost = _cost(task_data.get("cost", "quadratic"), "task.cost", inputs, states, horizon)
     regions = _regions(task_data.get("regions", {}), "task.regions", states)
 
     controller = _controller(data.get("controller", {}), "controller")
@@ -364,8 +370,10 @@ def _regions(value: Any, key: str, states: Sequence[str]) -> dict[str, str]:
     return regions
 
 
-def _cost(value: Any, key: str, inputs: Sequence[str]) -> Cost:
-    """``"quadratic"``, ``"l1"`` or a table ``{type, R}`` / ``{type, weights}``."""
+def _cost(value: Any, key: str, inputs: Sequence[str], states: Sequence[str] = (),
+          horizon: int = 0) -> Cost:
+    """``"quadratic"``, ``"l1"`` or a table ``{type, R, Q, terminal, reference}`` /
+    ``{type, weights}`` (the state terms are quadratic only)."""
     m = len(inputs)
     if isinstance(value, str):
         kind = _choice(value, key, COST_TYPES, what="cost type")
@@ -378,21 +386,26 @@ def _cost(value: Any, key: str, inputs: Sequence[str]) -> Cost:
         raise ScenarioError(f"{key}.type", "missing (expected \"quadratic\" or \"l1\")")
     kind = _choice(value["type"], f"{key}.type", COST_TYPES, what="cost type")
     if kind == "quadratic":
-        _check_keys(value, key, {"type": True, "R": False})
-        if "R" not in value:
-            return QuadraticInputCost()
-        R = _matrix(value["R"], f"{key}.R", (m, m), f"rows and columns per input {_list(inputs)}")
-        if not np.allclose(R, R.T, rtol=0.0, atol=1e-12 * max(1.0, float(np.abs(R).max()))):
-            raise ScenarioError(f"{key}.R", "must be symmetric")
-        try:
-            smallest = float(np.linalg.eigvalsh(R).min())
-        except np.linalg.LinAlgError:
-            smallest = math.nan
-        if not smallest > 0.0:
-            raise ScenarioError(
-                f"{key}.R", f"must be positive definite (smallest eigenvalue {smallest:g})"
-            )
-        return QuadraticInputCost(R)
+        _check_keys(value, key, {"type": True, "R": False, "Q": False, "terminal": False,
+                                 "reference": False})
+        R = None
+        if "R" in value:
+            R = _matrix(value["R"], f"{key}.R", (m, m),
+                        f"rows and columns per input {_list(inputs)}")
+            _check_symmetric_definite(R, f"{key}.R", strict=True)
+        Q = _state_weight(value, "Q", key, states)
+        P = _state_weight(value, "terminal", key, states)
+        reference = None
+        if "reference" in value:
+            if Q is None and P is None:
+                raise ScenarioError(f"{key}.reference", "a reference needs a state weight: "
+                                    f"give {key}.Q or {key}.terminal too")
+            reference = _reference(value["reference"], f"{key}.reference", states, horizon)
+        return QuadraticInputCost(R, Q, P, reference)
+    for name in ("Q", "terminal", "reference"):
+        if name in value:
+            raise ScenarioError(f"{key}.{name}", "an l1 cost weighs the inputs only (no state "
+                                "terms); use type = \"quadratic\" for Q, terminal and reference")
     _check_keys(value, key, {"type": True, "weights": False})
     if "weights" not in value:
         return L1InputCost()
@@ -400,6 +413,53 @@ def _cost(value: Any, key: str, inputs: Sequence[str]) -> Cost:
     if np.any(weights < 0):
         raise ScenarioError(f"{key}.weights", f"must be nonnegative, got {_format_vector(weights)}")
     return L1InputCost(weights)
+
+
+def _check_symmetric_definite(M: np.ndarray, key: str, strict: bool) -> None:
+    """Raise on ``key`` unless ``M`` is symmetric and positive definite (``strict``) or
+    semidefinite (eigenvalues ``≥ −1e-12·max|M|``)."""
+    scale = max(1.0, float(np.abs(M).max())) if M.size else 1.0
+    if not np.allclose(M, M.T, rtol=0.0, atol=1e-12 * scale):
+        raise ScenarioError(key, "must be symmetric")
+    try:
+        smallest = float(np.linalg.eigvalsh(M).min())
+    except np.linalg.LinAlgError:
+        smallest = math.nan
+    if strict and not smallest > 0.0:
+        raise ScenarioError(key, f"must be positive definite (smallest eigenvalue {smallest:g})")
+    if not strict and not smallest >= -1e-12 * scale:
+        raise ScenarioError(key, f"must be positive semidefinite (smallest eigenvalue "
+                            f"{smallest:g})")
+
+
+def _state_weight(table: Mapping[str, Any], name: str, key: str, states: Sequence[str]
+                  ) -> np.ndarray | None:
+    """``table[name]`` as an ``(n, n)`` symmetric positive semidefinite matrix: a number
+    ``s`` (``s·I``), a list of ``n`` numbers (the diagonal) or ``n`` rows; ``None`` if absent."""
+    if name not in table:
+        return None
+    value, where, n = table[name], f"{key}.{name}", len(states)
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        M = _as_float(value, where) * np.eye(n)
+    elif isinstance(value, list) and value and all(not isinstance(v, list) for v in value):
+        M = np.diag(_vector(value, where, n, f"the diagonal, one per state {_list(states)}"))
+    else:
+        M = _matrix(value, where, (n, n), f"rows and columns per state {_list(states)}; or a "
+                    "number s for s·I, or a list of the diagonal")
+    _check_symmetric_definite(M, where, strict=False)
+    return M
+
+
+def _reference(value: Any, key: str, states: Sequence[str], horizon: int) -> np.ndarray:
+    """A state reference: ``n`` numbers (constant) or ``T + 1`` rows of ``n`` (one per
+    instant ``0..T``)."""
+    n = len(states)
+    if isinstance(value, list) and value and all(isinstance(v, list) for v in value):
+        return _matrix(value, key, (horizon + 1, n), f"one row per instant 0..{horizon}, one "
+                       f"column per state {_list(states)}; or {n} numbers for a constant "
+                       "reference")
+    return _vector(value, key, n, f"one per state {_list(states)}; or {horizon + 1} rows, one "
+                   f"per instant 0..{horizon}")
 
 
 def _controller(value: Any, key: str) -> ControllerSettings:
