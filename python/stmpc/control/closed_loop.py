@@ -44,6 +44,7 @@ from stmpc.errors import StmpcError
 from stmpc.geometry import ops
 from stmpc.io.cache import load_or_compute
 from stmpc.planning import PlannerSettings, plan
+from stmpc.planning.planner import planner_for
 from stmpc.problem.enums import MODES
 from stmpc.problem.scenario import ControllerSettings, Scenario
 from stmpc.reach.backends import make_backend
@@ -262,7 +263,7 @@ class SelfTriggeredController:
         events = tuple(trace.events[first_event:])
         assumed = next((e.detail for e in events if e.kind == "outside_belief"), None)
         state.next_t = t + tau
-        state.spent += self.scenario.cost.evaluate(planned[:tau])
+        self._account(t, x, planned[:tau])
         return Decision(t, planned[:tau].copy(), t + tau, trace.reasons[-1], events,
                         tuple(sorted(state.indices)), assumed, feasible)
 
@@ -277,7 +278,7 @@ class SelfTriggeredController:
         trace.event(t, "measurement_dropped",
                     "no measurement: the last plan is applied one more step")
         u = state.planned[offset]
-        state.spent += self.scenario.cost.evaluate(np.atleast_2d(u))
+        self._account(t, state.nominal, np.atleast_2d(u))
         state.belief = predict(state.belief, t, u, self.backend, self.geometry,
                                self.scenario.W, self.scenario.system.B,
                                self.scenario.system.A) if self.context is not None else None
@@ -285,6 +286,19 @@ class SelfTriggeredController:
         state.next_t = t + 1
         return Decision(t, np.atleast_2d(u).copy(), t + 1, "measurement_dropped",
                         tuple(trace.events[first_event:]), tuple(sorted(state.indices)))
+
+    def _account(self, t: int, x: np.ndarray | None, inputs: np.ndarray) -> None:
+        """Add the cost of ``inputs`` applied from ``t`` to the run's ``spent`` (the basis of
+        ``interval_budget_basis = "run"``). The controller sees no state between triggers, so
+        a state cost is counted on the nominal states the inputs lead to from ``x`` (the
+        measured state, or after a lost measurement the nominal one); the run's reported
+        cost (:class:`~stmpc.control.results.RunResult`) is ``J`` on the realised states."""
+        state, cost = self._state, self.scenario.cost
+        if not cost.has_state_terms or x is None:
+            state.spent += cost.evaluate(inputs)
+            return
+        state.spent += planner_for(self.scenario).cost_of(t, x, inputs)
+        state.nominal = self.scenario.system.simulate(x, inputs)[-1]
 
     def _faults_to_events(self, t: int) -> None:
         for fault in self.backend.drain_faults():
@@ -526,6 +540,7 @@ class _RunState:
     next_t: int = 0
     last_trigger: TriggerResult | None = None
     spent: float = 0.0
+    nominal: np.ndarray | None = None  # nominal state at next_t (state costs only)
 
 
 @dataclass(frozen=True)

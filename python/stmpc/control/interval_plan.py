@@ -181,7 +181,7 @@ class IntervalPlanner:
         T = self.form.horizon
         k_max = min(T_max, T - t)
         tau0 = default_trigger.tau
-        J_star = float(self.scenario.cost.evaluate(default))
+        J_star = planner_for(self.scenario).cost_of(t, x, default)
         bound = (1.0 + budget) * (spent + J_star) - spent
         none = IntervalChoice(False, None, None, tau0, J_star, bound, 0, 0.0, 0.0, J_star)
         if tau0 >= k_max:

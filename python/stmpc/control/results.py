@@ -44,9 +44,11 @@ class RunResult:
 
     ``states`` ``(T+1, n)``, ``inputs`` ``(T, m)``, ``disturbances`` ``(T, n)``;
     ``trigger_times`` the instants at which the state was observed and Problem 1 solved
-    (first ``0``); ``cost`` ``Σ_t J`` of the applied inputs; ``robustness`` of the whole task on
-    the realised trajectory, recomputed from the states; ``plan_times`` / ``trigger_compute``
-    the solve and trigger-procedure times (s) at each trigger.
+    (first ``0``); ``cost`` ``J`` of the run (:mod:`stmpc.problem.cost`): the applied inputs'
+    ``Σ_t u_tᵀ R u_t`` (or L1), plus any state terms on the realised ``x_1 … x_T``;
+    ``robustness`` of the whole task on the realised trajectory, recomputed from the states;
+    ``plan_times`` / ``trigger_compute`` the solve and trigger-procedure times (s) at each
+    trigger.
     """
 
     seed: int

@@ -26,8 +26,9 @@ def simulate(controller, plant: Plant, *, seed: int = 0, x0: np.ndarray | None =
 
     ``drop_measurements``: instants whose measurement is lost (the controller is told ``None``
     and applies its last plan one more step). Returns the :class:`RunResult` with the realised
-    states, the applied inputs, the plant's (effective) disturbances and the robustness of the
-    whole task recomputed from the states.
+    states, the applied inputs, the plant's (effective) disturbances, the cost ``J`` of the
+    run (:mod:`stmpc.problem.cost`: the inputs, and any state terms on the realised states
+    ``x_1 … x_T``) and the robustness of the whole task recomputed from the states.
     """
     began = time.perf_counter()
     ctl = controller.fork()
@@ -59,7 +60,7 @@ def simulate(controller, plant: Plant, *, seed: int = 0, x0: np.ndarray | None =
     return RunResult(
         seed=seed, mode=ctl.mode, states=states_arr, inputs=inputs_arr,
         disturbances=disturbances, trigger_times=tuple(trace.triggers),
-        cost=scenario.cost.evaluate(inputs_arr), robustness=float(rho),
+        cost=scenario.cost.evaluate(inputs_arr, states_arr), robustness=float(rho),
         events=tuple(trace.events), plan_times=tuple(trace.plan_times),
         trigger_compute=tuple(trace.trigger_compute), stop_reasons=tuple(trace.reasons),
         remaining_sets=tuple(trace.remaining), wall_time=time.perf_counter() - began,
