@@ -198,7 +198,7 @@ def brute_force(scenario: Scenario, t: int, x: np.ndarray, indices: frozenset[in
             if feasible and 0.0 < best:
                 best, best_u = 0.0, np.zeros(0)
             continue
-        value, z = _program(cost, G, h0 - K * sh, d, m, N)
+        value, z = _program(cost, G, h0 - K * sh, d, m, N, x0, M, t)
         if value < best:
             best, best_u = value, z[:d]
         if with_margin:
@@ -207,12 +207,38 @@ def brute_force(scenario: Scenario, t: int, x: np.ndarray, indices: frozenset[in
     return Oracle(best, inputs, best_margin)
 
 
-def _program(cost, G: np.ndarray, h: np.ndarray, d: int, m: int, N: int
+def _state_terms(cost, x0: np.ndarray, M: np.ndarray, t: int, N: int
+                 ) -> tuple[np.ndarray, np.ndarray, float]:
+    """``(H, c, offset)`` of the state terms ``Σ_{k=1..N} (x_k − r)ᵀW_k(x_k − r)`` over the
+    rollout ``x_k = x0[k] + M[k] u`` (``W_N`` with the terminal weight), written out from the
+    cost's own fields: ``½ uᵀHu + cᵀu + offset``."""
+    n, d = x0.shape[1], M.shape[2]
+    Q = np.zeros((n, n)) if cost.Q is None else np.asarray(cost.Q, dtype=float)
+    P = np.zeros((n, n)) if cost.terminal is None else np.asarray(cost.terminal, dtype=float)
+    ref = np.zeros(n) if cost.reference is None else np.asarray(cost.reference, dtype=float)
+    H, c, offset = np.zeros((d, d)), np.zeros(d), 0.0
+    for k in range(1, N + 1):
+        W = Q + P if k == N else Q
+        r = ref if ref.ndim == 1 else ref[t + k]
+        e = x0[k] - r
+        H += 2 * M[k].T @ W @ M[k]
+        c += 2 * M[k].T @ W @ e
+        offset += float(e @ W @ e)
+    return H, c, offset
+
+
+def _program(cost, G: np.ndarray, h: np.ndarray, d: int, m: int, N: int,
+             x0: np.ndarray | None = None, M: np.ndarray | None = None, t: int = 0
              ) -> tuple[float, np.ndarray | None]:
     free = np.full(d, np.inf)
     if isinstance(cost, QuadraticInputCost):
         R = cost.weight(m)
-        return _solve_highs(d, np.zeros(d), np.kron(np.eye(N), R + R.T), G, h, -free, free)
+        H = np.kron(np.eye(N), R + R.T)
+        if not cost.has_state_terms:
+            return _solve_highs(d, np.zeros(d), H, G, h, -free, free)
+        Hs, c, offset = _state_terms(cost, x0, M, t, N)
+        value, z = _solve_highs(d, c, H + Hs, G, h, -free, free)
+        return value + offset, z
     assert isinstance(cost, L1InputCost)
     w = np.tile(cost.weight(m), N)
     eye = np.eye(d)

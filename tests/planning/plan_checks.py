@@ -27,7 +27,8 @@ def assert_plan_invariants(sc: Scenario, t: int, x: np.ndarray, indices: frozens
     margin = remaining_robustness_offset(sc.normal_form, indices, result.states, t, K)
     assert result.robustness == rob
     assert result.margin_robustness == margin
-    assert np.isclose(result.cost, sc.cost.evaluate(result.inputs), rtol=1e-12, atol=1e-14)
+    J = sc.cost.evaluate(result.inputs, sc.system.simulate(x, result.inputs), start=t)
+    assert np.isclose(result.cost, J, rtol=1e-12, atol=1e-14)
 
 
 def rel_close(a: float, b: float, rel: float = 1e-6, abs_: float = 1e-9) -> bool:
