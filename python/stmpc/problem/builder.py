@@ -144,6 +144,8 @@ def _set_entry(value: SetLike, key: str) -> dict[str, list]:
 def _plain(value: Any) -> Any:
     """A number, a list or a list of lists of floats, as the TOML format has them (what is
     neither is left for the loader to reject)."""
+    if isinstance(value, bool | str):
+        return value
     try:
         array = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
