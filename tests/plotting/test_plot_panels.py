@@ -96,8 +96,18 @@ def test_plot_command_with_states_and_inputs(drone, tmp_path, capsys):
     results.write_text(json.dumps(document))
     out = tmp_path / "fig.png"
     assert main(["plot", str(results), "--out", str(out), "--state", "z,vz",
-                 "--state", "z", "--inputs", "--runs", "0", "1", "2", "3", "4", "5", "6"]) == 0
+                 "--state", "z", "--inputs", "--run-index", "0", "1", "2", "3", "4", "5", "6"]
+                ) == 0
     assert out.read_bytes()[:8] == PNG_MAGIC
     assert "7 runs" in capsys.readouterr().out
+    # the older spelling still works, with a note; both at once, or a bad index, do not
+    assert main(["plot", str(results), "--out", str(out), "--runs", "1", "2"]) == 0
+    captured = capsys.readouterr()
+    assert "2 runs" in captured.out and "use --run-index" in captured.err
+    assert main(["plot", str(results), "--out", str(out), "--runs", "1",
+                 "--run-index", "2"]) == 2
+    assert "give --run-index only" in capsys.readouterr().err
+    assert main(["plot", str(results), "--out", str(out), "--run-index", "7"]) == 2
+    assert "--run-index [7]: the file holds 7 runs (0..6)" in capsys.readouterr().err
     assert main(["plot", str(results), "--out", str(out), "--state", "h"]) == 2
     assert "--state h: not a state of drone (states: z, vz)" in capsys.readouterr().err

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -25,16 +26,19 @@ def _add_plot_parser(subparsers: Any) -> None:
         "examples:\n"
         "  stmpc run scenarios/drone.toml --runs 2 --out runs.json\n"
         "  stmpc plot runs.json --out fig.png\n"
-        "  stmpc plot runs.json --out fig.png --runs 0 3 --title 'K = 0.001'\n"
+        "  stmpc plot runs.json --out fig.png --run-index 0 3 --title 'K = 0.001'\n"
         "  stmpc plot runs.json --out fig.png --state z,vz --inputs",
     )
     parser.add_argument("results", type=Path, metavar="FILE.json",
                         help="results file written by stmpc run --out")
     parser.add_argument("--out", type=Path, required=True, metavar="FIG.png",
                         help="figure file to write (format from the extension)")
-    parser.add_argument("--runs", type=argtypes.nonnegative_int, nargs="+", default=None,
+    parser.add_argument("--run-index", type=argtypes.nonnegative_int, nargs="+", default=None,
                         metavar="R",
                         help="indices of the runs to draw (default: the first 5)")
+    # the older spelling, which run and sweep use for a number of runs: kept, not shown
+    parser.add_argument("--runs", dest="runs_deprecated", type=argtypes.nonnegative_int,
+                        nargs="+", default=None, help=argparse.SUPPRESS)
     parser.add_argument("--state", action="append", default=[], metavar="NAME",
                         help="state to draw, one panel each (repeatable or comma separated; "
                              "default: the first state)")
@@ -55,10 +59,19 @@ def _cmd_plot(args: argparse.Namespace) -> int:
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise StmpcError(f"{args.results}: not a results file of stmpc run ({exc})") from exc
     scenario = scenario_from_dict(source, str(args.results))
-    picks = args.runs if args.runs is not None else list(range(min(5, len(runs))))
+    picks = args.run_index
+    if args.runs_deprecated is not None:
+        if picks is not None:
+            raise StmpcError("give --run-index only (--runs is its deprecated spelling)")
+        print("note: plot --runs is deprecated (run and sweep use --runs for a number of runs);"
+              " use --run-index", file=sys.stderr)
+        picks = args.runs_deprecated
+    if picks is None:
+        picks = list(range(min(5, len(runs))))
     bad = [r for r in picks if r >= len(runs)]
     if bad:
-        raise StmpcError(f"--runs {bad}: the file holds {len(runs)} runs (0..{len(runs) - 1})")
+        raise StmpcError(f"--run-index {bad}: the file holds {len(runs)} runs "
+                         f"(0..{len(runs) - 1})")
     c = document.get("controller", {})
     title = args.title or (f"{scenario.name}: K = {c.get('K')}, T_max = {c.get('T_max')}"
                            if c else scenario.name)
