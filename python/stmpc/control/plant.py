@@ -38,17 +38,6 @@ ADVERSARIAL_TIE = 1e-9
 """Depths closer than this count as a tie for the adversarial model."""
 
 
-def _as_box(W: HPolytope) -> tuple[np.ndarray, np.ndarray] | None:
-    """``(lower, upper)`` when ``W`` is given exactly as an axis-aligned box, else ``None``."""
-    n = W.dim
-    if W.n_constraints != 2 * n:
-        return None
-    eye = np.eye(n)
-    if np.allclose(W.A[:n], eye) and np.allclose(W.A[n:], -eye):
-        return -W.b[n:], W.b[:n]
-    return None
-
-
 def sample_disturbances(W: HPolytope, model: str, steps: int, rng: np.random.Generator
                         ) -> np.ndarray:
     """``steps`` disturbances from ``W`` under ``model``; shape ``(steps, n)``."""
@@ -59,7 +48,7 @@ def sample_disturbances(W: HPolytope, model: str, steps: int, rng: np.random.Gen
         raise StmpcError("adversarial disturbances depend on the closed loop; they are chosen "
                          "step by step (AdversarialPlant), not sampled in advance")
     n = W.dim
-    box = _as_box(W)
+    box = ops.box_bounds(W)
     if model == "zero":
         lower, upper = box if box is not None else ops.bounding_box(W)
         centre = (lower + upper) / 2
@@ -89,7 +78,7 @@ def sample_disturbances(W: HPolytope, model: str, steps: int, rng: np.random.Gen
 def disturbance_vertices(W: HPolytope) -> np.ndarray:
     """The vertices of ``W``, shape ``(k, n)`` (the corners of a box without a vertex
     enumeration)."""
-    box = _as_box(W)
+    box = ops.box_bounds(W)
     if box is not None:
         lower, upper = box
         n = W.dim
