@@ -7,6 +7,7 @@ import pytest
 from scipy.optimize import linprog
 
 from stmpc.geometry.lp import maximize_many, solve_lp
+from stmpc.geometry.polytope import HPolytope
 
 
 def test_box_minimum_is_the_lower_corner():
@@ -124,3 +125,19 @@ def test_solver_object_keeps_nothing_between_calls():
     solve_lp([-1.0, -1.0], [[1, 1]], [4.0])
     again = solve_lp([1.0], [[-1.0]], [1.0])
     assert first.value == again.value == pytest.approx(-1.0)
+
+
+def test_lps_run_after_another_highs_user_initialised_the_scheduler():
+    """HiGHS keeps one thread scheduler per process; the geometry's LPs must run whatever
+    thread count another HiGHS object (the user's, a test oracle's) initialised it with."""
+    import highspy
+
+    other = highspy.Highs()
+    other.setOptionValue("output_flag", False)
+    other.setOptionValue("threads", 2)
+    other.addVar(0.0, 1.0)
+    other.changeColCost(0, 1.0)
+    other.run()
+    box = HPolytope(np.vstack([np.eye(2), -np.eye(2)]), np.array([1.0, 2.0, 0.0, 0.0]))
+    result = solve_lp(np.array([-1.0, -1.0]), box.A, box.b)
+    assert result.status == "optimal" and np.isclose(result.value, -3.0)

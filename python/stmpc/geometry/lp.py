@@ -62,7 +62,11 @@ def _solver():
         h = Highs()
         h.setOptionValue("output_flag", False)
         h.setOptionValue("log_to_console", False)
-        h.setOptionValue("threads", 1)
+        # threads = 0 (HiGHS' default): accept the process-wide task scheduler whatever its
+        # size. HiGHS keeps one scheduler per process; an object asking for another thread
+        # count than the first one initialised refuses to run ("the scheduler has already
+        # been initialized"), so threads = 1 broke every LP after any other HiGHS user.
+        h.setOptionValue("threads", 0)
         h.setOptionValue("presolve", "off")
         _local.highs = h
         from highspy import _core
