@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from fuzz_strategies import FUZZ, mutated_data, mutated_toml
+from fuzz_strategies import FUZZ, FUZZ_EXAMPLES, mutated_data, mutated_toml
 from hypothesis import given
 from hypothesis import strategies as st
 from scipy.optimize import linprog
@@ -141,7 +141,7 @@ def test_mutated_scenario_dicts_give_a_checked_scenario_or_a_keyed_error():
         outcomes["<loaded>"] += 1
 
     run()
-    assert sum(outcomes.values()) - outcomes["<unsatisfiable>"] >= 2000  # every example counted
+    assert sum(outcomes.values()) - outcomes["<unsatisfiable>"] >= FUZZ_EXAMPLES  # every example counted
     # the mutations reach both outcomes and many different keys
     assert outcomes["<loaded>"] >= 50 and outcomes["<unsatisfiable>"] >= 10, outcomes
     assert len(outcomes) >= 40, outcomes
@@ -187,6 +187,6 @@ def test_mutated_toml_files_give_a_checked_scenario_or_a_keyed_error(folder):
         outcomes["<loaded>"] += 1
 
     run()
-    assert sum(outcomes.values()) >= 2000  # every example counted
+    assert sum(outcomes.values()) >= FUZZ_EXAMPLES  # every example counted
     assert outcomes["<loaded>"] >= 50 and outcomes["<file>"] >= 200, outcomes
     assert len(outcomes) >= 15, outcomes
