@@ -61,6 +61,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from stmpc.planning.daqp_adapter import RowSwitchedQP
+from stmpc.planning.decomposed import BlockQP, node_qp
 from stmpc.planning.instance import Problem1Instance, Tree
 
 _clock = time.perf_counter  # module attribute, so that tests can drive the clock
@@ -165,10 +166,12 @@ def remember(store: dict[int, tuple], key: np.ndarray, entry: object) -> None:
     store[id(key)] = (weakref.ref(key), entry)
 
 
-def _workspace(inst: Problem1Instance, H: np.ndarray) -> tuple[RowSwitchedQP, np.ndarray]:
-    """The DAQP workspace and the row metric of ``(inst.A, H, box)``, kept while ``inst.A``
-    lives (the planner's cached rows at ``(t, I)``): on the drone at T = 160 the setup alone
-    takes ~11 ms, a fifth of the search."""
+def _workspace(inst: Problem1Instance, H: np.ndarray
+               ) -> tuple[RowSwitchedQP | BlockQP, np.ndarray]:
+    """The DAQP workspace (one per independent block, :mod:`stmpc.planning.decomposed`) and
+    the row metric of ``(inst.A, H, box)``, kept while ``inst.A`` lives (the planner's cached
+    rows at ``(t, I)``): on the drone at T = 160 the setup alone takes ~11 ms, a fifth of the
+    search."""
     entry = cached(_WORKSPACES, inst.A)
     if entry is not None:
         H0, lo, hi, qp, metric = entry
@@ -176,7 +179,7 @@ def _workspace(inst: Problem1Instance, H: np.ndarray) -> tuple[RowSwitchedQP, np
                 and np.array_equal(hi, inst.u_upper)):
             qp.solves = 0
             return qp, metric
-    qp = RowSwitchedQP(H, np.zeros(inst.n_vars), inst.A, inst.u_lower, inst.u_upper)
+    qp = node_qp(H, inst.A, inst.u_lower, inst.u_upper)
     metric = row_metric(H, inst.A, inst.m)
     remember(_WORKSPACES, inst.A, (H.copy(), inst.u_lower.copy(), inst.u_upper.copy(), qp, metric))
     return qp, metric
@@ -234,8 +237,8 @@ def _distances(check: _Checker, slack: np.ndarray, metric: np.ndarray
     return alt, disj
 
 
-def _search(solver: RowSwitchedQP, inst: Problem1Instance, A: np.ndarray, beta: np.ndarray,
-            d: int, gap: float, deadline: float, metric: np.ndarray | None,
+def _search(solver: RowSwitchedQP | BlockQP, inst: Problem1Instance, A: np.ndarray,
+            beta: np.ndarray, d: int, gap: float, deadline: float, metric: np.ndarray | None,
             guess: np.ndarray | None, bounds: bool = True) -> BnbOutcome:
     """Depth-first branch and bound of the module docstring over rows ``A z ≤ beta``.
 

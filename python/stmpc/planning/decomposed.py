@@ -1,0 +1,116 @@
+"""Node QPs that separate into independent blocks, solved block by block (DESIGN.md §4.1).
+
+The node QP of the branch and bound, ``min ½ uᵀHu`` s.t. ``lower ≤ u ≤ upper`` and
+``A[r]·u ≤ b[r]`` for the switched-on rows, separates when the variables split into groups
+``V_1 … V_c`` such that ``H[V_i, V_j] = 0`` for ``i ≠ j`` and every row of ``A`` has its
+support in one group (the connected components of the graph joining two variables when a
+nonzero of ``H`` or one row couples them). Then, with ``A_i`` the rows of group ``i``,
+
+    min ½ uᵀHu = Σ_i min ½ u_iᵀ H_ii u_i   s.t.   A_i u_i ≤ b_i,
+
+the node is infeasible exactly when one block is, and its optimum is the blocks' optima side
+by side. A row of ``A`` that is zero (a predicate that no input moves) is a constant: it holds
+when its bound is ``≥ −PRIMAL_TOL``, the feasibility tolerance of the node QPs.
+
+Measured on the planar family of ``scripts/bench.py --section planner`` (two decoupled axes,
+replaying every node QP of one search): N = 6 142 → 93 ms, N = 8 850 → 376 ms. Infeasible
+nodes (89 % of the QPs there) stop at the first infeasible block, tried first where the last
+infeasible node failed.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from stmpc.planning.daqp_adapter import INFEASIBLE, PRIMAL_TOL, QPSolution, RowSwitchedQP
+
+
+def components(H: np.ndarray, A: np.ndarray) -> list[np.ndarray]:
+    """The variable groups of the module docstring, each a sorted index array; ``H`` ``(d, d)``,
+    ``A`` ``(R, d)``. One group holds every variable when nothing separates."""
+    d = H.shape[0]
+    parent = np.arange(d)
+
+    def find(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    def join(idx: np.ndarray) -> None:
+        if idx.shape[0] < 2:
+            return
+        roots = {find(int(i)) for i in idx}
+        if len(roots) > 1:
+            r0 = min(roots)
+            for r in roots:
+                parent[r] = r0
+
+    for i in range(d):
+        join(np.flatnonzero(H[i]))
+    # rows with the same support join the same variables: join each distinct support once
+    for pattern in np.unique(A != 0.0, axis=0):
+        join(np.flatnonzero(pattern))
+    roots = np.array([find(i) for i in range(d)])
+    return [np.flatnonzero(roots == r) for r in np.unique(roots)]
+
+
+class BlockQP:
+    """:class:`~stmpc.planning.daqp_adapter.RowSwitchedQP` for a separable QP (``f = 0``), one
+    DAQP workspace per block; same :meth:`solve` and ``solves`` (one per node)."""
+
+    def __init__(self, H: np.ndarray, A: np.ndarray, lower: np.ndarray, upper: np.ndarray,
+                 groups: list[np.ndarray]):
+        d = H.shape[0]
+        self._d = d
+        self._R = A.shape[0]
+        nonzero = A != 0.0
+        self._zero_rows = np.flatnonzero(~nonzero.any(axis=1))
+        owner = np.full(A.shape[0], -1)
+        for g, cols in enumerate(groups):
+            owner[nonzero[:, cols].any(axis=1)] = g
+        self._blocks = []
+        for g, cols in enumerate(groups):
+            rows = np.flatnonzero(owner == g)
+            qp = RowSwitchedQP(H[np.ix_(cols, cols)], np.zeros(cols.shape[0]),
+                               A[np.ix_(rows, cols)], lower[cols], upper[cols])
+            self._blocks.append((cols, rows, np.concatenate([cols, d + rows]), qp))
+        self._first = 0
+        self.solves = 0
+
+    def solve(self, row_upper: np.ndarray, warm: np.ndarray | None = None) -> QPSolution:
+        """As :meth:`RowSwitchedQP.solve`: ``row_upper`` ``(R,)`` (``+∞`` switches a row off),
+        ``warm`` an earlier solution's ``active`` whose rows are all still switched on."""
+        self.solves += 1
+        d = self._d
+        if self._zero_rows.size and np.any(row_upper[self._zero_rows] < -PRIMAL_TOL):
+            return QPSolution(INFEASIBLE, np.zeros(d), float("nan"))
+        n = len(self._blocks)
+        u = np.zeros(d)
+        active = np.zeros(d + self._R, dtype=np.int32)
+        value = 0.0
+        has_active = True
+        for step in range(n):
+            g = (self._first + step) % n
+            cols, rows, where, qp = self._blocks[g]
+            sol = qp.solve(row_upper[rows], None if warm is None else warm[where])
+            if sol.status != 1:
+                self._first = g
+                return QPSolution(INFEASIBLE, np.zeros(d), float("nan"))
+            u[cols] = sol.u
+            value += sol.value
+            if sol.active is None:
+                has_active = False
+            else:
+                active[where] = sol.active
+        return QPSolution(1, u, value, active if has_active else None)
+
+
+def node_qp(H: np.ndarray, A: np.ndarray, lower: np.ndarray, upper: np.ndarray
+            ) -> RowSwitchedQP | BlockQP:
+    """The node QP ``min ½ uᵀHu`` over ``(A, lower, upper)``: a :class:`BlockQP` when it
+    separates into two or more blocks, a plain :class:`RowSwitchedQP` otherwise."""
+    groups = components(H, A)
+    if len(groups) < 2:
+        return RowSwitchedQP(H, np.zeros(H.shape[0]), A, lower, upper)
+    return BlockQP(H, A, lower, upper, groups)
