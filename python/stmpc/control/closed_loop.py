@@ -43,7 +43,7 @@ from stmpc.control.robust_step import InwardSets, RobustStep, satisfies
 from stmpc.errors import StmpcError
 from stmpc.geometry import ops
 from stmpc.io.cache import load_or_compute
-from stmpc.planning import PlannerSettings, plan
+from stmpc.planning import PlannerSettings, PlanResult, plan
 from stmpc.problem.enums import MODES
 from stmpc.problem.scenario import ControllerSettings, Scenario
 from stmpc.reach.backends import make_backend
@@ -364,9 +364,10 @@ class SelfTriggeredController:
         settings, trace = self.settings, self._state.trace
         K = settings.K + TARGET_MARGIN
         steps = self.form.horizon - t
+        warm = self._state.last_plan  # the previous plan, shifted, seeds the incumbent
         if not settings.robust_first_step or self.robust is None or steps == 0:
             result = self._record(t, plan(self.scenario, t, x, indices, K,
-                                          settings=self.planner_settings))
+                                          settings=self.planner_settings, warm_start=warm))
             return self._usable_inputs(result, steps), result.feasible
         nxt = self.form.update(indices, x, t)
         choices = self.robust.choices(t, x, nxt)
@@ -375,10 +376,10 @@ class SelfTriggeredController:
                         "the next feasible set is empty: the state is outside the sets; "
                         "planned without the robust first step")
             result = self._record(t, plan(self.scenario, t, x, indices, K,
-                                          settings=self.planner_settings))
+                                          settings=self.planner_settings, warm_start=warm))
             return self._usable_inputs(result, steps), result.feasible
         result = plan(self.scenario, t, x, indices, K, first_input_choices=[choices],
-                      settings=self.planner_settings)
+                      settings=self.planner_settings, warm_start=warm)
         if result.feasible and satisfies(result.inputs[0], choices):
             self._record(t, result)
             return self._usable_inputs(result, steps), True
@@ -434,6 +435,8 @@ class SelfTriggeredController:
         trace = self._state.trace
         if solve_time:
             trace.plan_times.append(result.solve_time)
+        if result.feasible:
+            self._state.last_plan = result
         if result.status == "time_limit":
             trace.event(t, "time_limit", "solver time limit; incumbent used")
         if not result.feasible:
@@ -525,6 +528,7 @@ class _RunState:
     plan_start: int = 0
     next_t: int = 0
     last_trigger: TriggerResult | None = None
+    last_plan: PlanResult | None = None
     spent: float = 0.0
 
 
