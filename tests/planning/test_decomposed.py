@@ -78,3 +78,29 @@ def test_block_solves_equal_the_joint_solve(seed):
             assert e.value == pytest.approx(c.value, rel=1e-7, abs=1e-9)
     assert statuses == {1, -1}  # both outcomes met
     assert blocks.solves == calls  # one per node, not per block
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_l1_blocks_equal_the_joint_lp(seed):
+    """The L1 node LPs (u = u⁺ − u⁻, HiGHS) block by block against one joint LP."""
+    from stmpc.planning.l1_bnb import _build
+
+    rng = np.random.default_rng(10 + seed)
+    _, A, lo, hi, groups = _separable(rng, (3, 2, 3), 6)
+    w = rng.uniform(0.5, 2.0, size=A.shape[1])
+    joint = _build(A, lo, hi, w)
+    found = components(None, A)
+    assert sorted(map(tuple, found)) == sorted(map(tuple, groups))
+    blocks = BlockQP(None, A, lo, hi, found,
+                     lambda cols, rows: _build(A[np.ix_(rows, cols)], lo[cols], hi[cols], w[cols]))
+    statuses = set()
+    for _ in range(30):
+        upper = np.where(rng.random(A.shape[0]) < 0.5,
+                         rng.normal(scale=0.6, size=A.shape[0]), np.inf)
+        a, b = joint.solve(upper), blocks.solve(upper)
+        assert a.status == b.status
+        statuses.add(a.status)
+        if a.status == 1:
+            assert b.value == pytest.approx(a.value, rel=1e-7, abs=1e-9)
+            assert float(w @ np.abs(b.u)) == pytest.approx(b.value, rel=1e-7, abs=1e-9)
+    assert statuses == {1, -1}

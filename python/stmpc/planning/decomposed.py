@@ -25,10 +25,11 @@ import numpy as np
 from stmpc.planning.daqp_adapter import INFEASIBLE, PRIMAL_TOL, QPSolution, RowSwitchedQP
 
 
-def components(H: np.ndarray, A: np.ndarray) -> list[np.ndarray]:
-    """The variable groups of the module docstring, each a sorted index array; ``H`` ``(d, d)``,
-    ``A`` ``(R, d)``. One group holds every variable when nothing separates."""
-    d = H.shape[0]
+def components(H: np.ndarray | None, A: np.ndarray) -> list[np.ndarray]:
+    """The variable groups of the module docstring, each a sorted index array; ``H`` ``(d, d)``
+    (``None``: a separable objective), ``A`` ``(R, d)``. One group holds every variable when
+    nothing separates."""
+    d = A.shape[1]
     parent = np.arange(d)
 
     def find(i: int) -> int:
@@ -46,7 +47,7 @@ def components(H: np.ndarray, A: np.ndarray) -> list[np.ndarray]:
             for r in roots:
                 parent[r] = r0
 
-    for i in range(d):
+    for i in range(d if H is not None else 0):
         join(np.flatnonzero(H[i]))
     # rows with the same support join the same variables: join each distinct support once
     for pattern in np.unique(A != 0.0, axis=0):
@@ -56,12 +57,19 @@ def components(H: np.ndarray, A: np.ndarray) -> list[np.ndarray]:
 
 
 class BlockQP:
-    """:class:`~stmpc.planning.daqp_adapter.RowSwitchedQP` for a separable QP (``f = 0``), one
-    DAQP workspace per block; same :meth:`solve` and ``solves`` (one per node)."""
+    """A row-switched node problem that separates into blocks, one solver per block; the same
+    :meth:`solve` and ``solves`` (one per node) as
+    :class:`~stmpc.planning.daqp_adapter.RowSwitchedQP`.
 
-    def __init__(self, H: np.ndarray, A: np.ndarray, lower: np.ndarray, upper: np.ndarray,
-                 groups: list[np.ndarray]):
-        d = H.shape[0]
+    ``make_block(cols, rows)`` builds the solver of the block over the variables ``cols`` and
+    the rows ``rows`` of ``A`` (its ``solve`` takes the bounds of those rows); the default is a
+    DAQP workspace of ``min ½ u_iᵀ H_ii u_i`` over the box. The value of a node is the sum
+    of the blocks' values (the objective must be a sum over the blocks).
+    """
+
+    def __init__(self, H: np.ndarray | None, A: np.ndarray, lower: np.ndarray,
+                 upper: np.ndarray, groups: list[np.ndarray], make_block=None):
+        d = A.shape[1]
         self._d = d
         self._R = A.shape[0]
         nonzero = A != 0.0
@@ -69,14 +77,26 @@ class BlockQP:
         owner = np.full(A.shape[0], -1)
         for g, cols in enumerate(groups):
             owner[nonzero[:, cols].any(axis=1)] = g
+        if make_block is None:
+            def make_block(cols: np.ndarray, rows: np.ndarray) -> RowSwitchedQP:
+                return RowSwitchedQP(H[np.ix_(cols, cols)], np.zeros(cols.shape[0]),
+                                     A[np.ix_(rows, cols)], lower[cols], upper[cols])
         self._blocks = []
-        for g, cols in enumerate(groups):
-            rows = np.flatnonzero(owner == g)
-            qp = RowSwitchedQP(H[np.ix_(cols, cols)], np.zeros(cols.shape[0]),
-                               A[np.ix_(rows, cols)], lower[cols], upper[cols])
-            self._blocks.append((cols, rows, np.concatenate([cols, d + rows]), qp))
+        for cols in groups:
+            rows = np.flatnonzero(owner == len(self._blocks))
+            self._blocks.append((cols, rows, np.concatenate([cols, d + rows]),
+                                 make_block(cols, rows)))
         self._first = 0
         self.solves = 0
+
+    def reset_count(self) -> None:
+        """Start counting node solves from zero."""
+        self.solves = 0
+
+    @property
+    def n_blocks(self) -> int:
+        """Number of independent blocks."""
+        return len(self._blocks)
 
     def solve(self, row_upper: np.ndarray, warm: np.ndarray | None = None) -> QPSolution:
         """As :meth:`RowSwitchedQP.solve`: ``row_upper`` ``(R,)`` (``+∞`` switches a row off),
@@ -92,8 +112,8 @@ class BlockQP:
         has_active = True
         for step in range(n):
             g = (self._first + step) % n
-            cols, rows, where, qp = self._blocks[g]
-            sol = qp.solve(row_upper[rows], None if warm is None else warm[where])
+            cols, rows, where, solver = self._blocks[g]
+            sol = solver.solve(row_upper[rows], None if warm is None else warm[where])
             if sol.status != 1:
                 self._first = g
                 return QPSolution(INFEASIBLE, np.zeros(d), float("nan"))

@@ -15,6 +15,11 @@ bounds (an LP has none): every child is solved when its parent is expanded, chea
 and the branched disjunction is the one farthest (Euclidean row distances) from the node's
 optimum (planar N = 4: 565 → 298 LPs against the first open disjunction).
 
+When the LP separates into independent blocks (no row couples two groups of inputs: the two
+axes of the planar family) each block is its own HiGHS model
+(:class:`~stmpc.planning.decomposed.BlockQP`): the condensed rows are dense, so a node LP's
+cost grows faster than its size (planar N = 1–3: 2.6–3.5× faster).
+
 Measured against the SCIP path (the big-M MILP of :mod:`stmpc.planning.scip_adapter`, gap
 1e-6) in ``scripts/bench.py --section planner`` (L1 rows).
 """
@@ -26,6 +31,7 @@ from dataclasses import replace
 import numpy as np
 
 from stmpc.planning.bnb import BnbOutcome, _search, cached, remember
+from stmpc.planning.decomposed import BlockQP, components
 from stmpc.planning.highs_adapter import RowSwitchedLP
 from stmpc.planning.instance import Problem1Instance
 
@@ -45,7 +51,8 @@ def solve_l1_bnb(inst: Problem1Instance, weights: np.ndarray, *, gap: float = 1e
 _WORKSPACES: dict[int, tuple] = {}  # id(A) -> (weakref to A, entry); dropped with A
 
 
-def _workspace(inst: Problem1Instance, w: np.ndarray) -> tuple[_SplitLP, np.ndarray]:
+def _workspace(inst: Problem1Instance, w: np.ndarray
+               ) -> tuple[_SplitLP | BlockQP, np.ndarray]:
     """The HiGHS model of ``(inst.A, w, box)`` kept while ``inst.A`` lives (the planner's
     cached rows): building it costs more than a few node LPs, and its last basis warm-starts
     the next call's root."""
@@ -56,22 +63,28 @@ def _workspace(inst: Problem1Instance, w: np.ndarray) -> tuple[_SplitLP, np.ndar
                 and np.array_equal(hi0, inst.u_upper)):
             lp.reset_count()
             return lp, norms
-    lp = _build(inst, w)
+    groups = components(None, inst.A)
+    lo, hi = inst.u_lower, inst.u_upper
+    if len(groups) > 1:  # one HiGHS model per independent block (stmpc.planning.decomposed)
+        lp = BlockQP(None, inst.A, lo, hi, groups, lambda cols, rows: _build(
+            inst.A[np.ix_(rows, cols)], lo[cols], hi[cols], w[cols]))
+    else:
+        lp = _build(inst.A, lo, hi, w)
     norms = np.linalg.norm(inst.A, axis=1)  # branch on the farthest disjunction (Euclidean)
     remember(_WORKSPACES, inst.A, (w.copy(), inst.u_lower.copy(), inst.u_upper.copy(), lp, norms))
     return lp, norms
 
 
-def _build(inst: Problem1Instance, w: np.ndarray) -> _SplitLP:
-    """The node LP of the module docstring."""
-    d = inst.n_vars
-    lo, hi = inst.u_lower, inst.u_upper
+def _build(A: np.ndarray, lo: np.ndarray, hi: np.ndarray, w: np.ndarray) -> _SplitLP:
+    """The node LP of the module docstring over the rows ``A`` ``(R, d)``, the box
+    ``[lo, hi]`` and the weights ``w`` ``(d,)``."""
+    d = A.shape[1]
     # u = u⁺ − u⁻ with u⁺, u⁻ ≥ 0 and the cost w·(u⁺ + u⁻); a box of U that excludes 0
     # fixes the sign through the bounds of u⁺, u⁻ and the rows u⁺ − u⁻ ∈ [lo, hi]
     c = np.concatenate([w, w])
     lower = np.concatenate([np.maximum(lo, 0.0), np.maximum(-hi, 0.0)])
     upper = np.concatenate([np.maximum(hi, 0.0), np.maximum(-lo, 0.0)])
-    A = np.hstack([inst.A, -inst.A])
+    A = np.hstack([A, -A])
     straddle = (lo < 0) & (hi > 0)
     G = np.zeros((0, 2 * d))
     g = np.zeros(0)
