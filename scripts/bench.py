@@ -25,7 +25,12 @@ Sections (``--section``):
     previous plan (``plan(..., warm_start=...)``), best of 3 each.
 
   ``--quick`` keeps ``N ≤ 4``, ``T ≤ 40`` (L1: ``N ≤ 2``, ``T = 20``; warm: no N = 6) and 3
-  repeats.
+  repeats. The family tables also print ``cpu med``, the median process CPU time of a whole
+  ``plan`` call (robustness evaluation included; less disturbed than the wall clock by other
+  processes on a shared machine). ``--baseline REV`` times the bnb of the git revision ``REV``
+  (its ``python/`` tree exported, in a child process) on the same family instances first and
+  adds its wall and CPU medians, nodes and the ratio ``base/new`` of the CPU medians (``!cost``
+  flags a different optimum).
 
 * ``closed_loop`` — the self-triggered loop on each scenario of ``--scenarios`` (default the
   drone and the planar double integrator) with the set backend ``--backend``: the cold
@@ -54,6 +59,7 @@ Example::
     python scripts/bench.py --section planner
     python scripts/bench.py --section scaling --max-n 6 --max-N 4 --max-T 40 --runs 3
     python scripts/bench.py --section planner --repeats 200 --scip-repeats 3 --K 0.05 0.3
+    python scripts/bench.py --section planner --subtasks 6 8 --horizons 160 --baseline main
 """
 
 from __future__ import annotations
@@ -166,9 +172,12 @@ def drone_horizon(T: int, cost: str = "quadratic"):
     return scenario_from_dict(data)
 
 
-def _timed_plans(scenario, settings, repeats: int, budget: float, **kw):
+def _timed_plans(scenario, settings, repeats: int, budget: float, cpu: list | None = None,
+                 **kw):
     """Solve Problem 1 at t = 0 up to ``repeats`` times (stop after ``budget`` s); the last
-    result and the solve times. The first call (building the cached rows) is not timed."""
+    result and the solve times. The first call (building the cached rows) is not timed.
+    ``cpu``, when given, receives the process CPU seconds of each timed call (less sensitive
+    than the wall clock to other processes on a shared machine)."""
     import time
 
     from stmpc.planning import Planner
@@ -178,7 +187,10 @@ def _timed_plans(scenario, settings, repeats: int, budget: float, **kw):
     first = planner.plan(0, scenario.x0, indices, FAMILY_K, settings=settings, **kw)
     times, last, start = [], first, time.perf_counter()
     for _ in range(repeats):
+        c0 = time.process_time()
         last = planner.plan(0, scenario.x0, indices, FAMILY_K, settings=settings, **kw)
+        if cpu is not None:
+            cpu.append(time.process_time() - c0)
         times.append(last.solve_time)
         if time.perf_counter() - start > budget:
             break
@@ -217,14 +229,17 @@ def _gurobi_time(scenario, time_limit: float) -> tuple[float, float] | None:
 
 def _family_rows(name: str, sizes, make, args: argparse.Namespace, cost: str = "quadratic"
                  ) -> list[tuple]:
-    """One row per instance of a family: (size, bnb stats, nodes, cost, scip, gurobi)."""
+    """One row per instance of a family: (size, bnb, bnb stats, n, scip, gurobi, cpu stats,
+    baseline or None)."""
     from stmpc.planning import PlannerSettings
 
     rows = []
+    base = _baseline_rows(args, name, sizes, cost) if args.baseline else {}
     for size in sizes:
         scenario = make(size, cost=cost)
+        cpu: list[float] = []
         bnb, times = _timed_plans(scenario, PlannerSettings(solver="bnb"), args.repeats,
-                                  args.budget)
+                                  args.budget, cpu=cpu)
         scip = None
         if args.scip_time_limit > 0:
             scip_res, scip_times = _timed_plans(
@@ -232,18 +247,65 @@ def _family_rows(name: str, sizes, make, args: argparse.Namespace, cost: str = "
                                           gap=1e-6), 1, 0.0)
             scip = (scip_times[0], scip_res.cost, scip_res.status)
         gurobi = _gurobi_time(scenario, args.scip_time_limit or 60.0)
-        rows.append((size, bnb, _stats(times), len(times), scip, gurobi))
+        rows.append((size, bnb, _stats(times), len(times), scip, gurobi,
+                     _stats(cpu or times), base.get(size)))
         print(f"  {name} {size}: bnb {np.median(times) * 1e3:.2f} ms", file=sys.stderr)
     return rows
+
+
+FAMILY_MAKERS = {"N": "planar_subtasks", "T": "drone_horizon"}
+
+
+def _baseline_rows(args: argparse.Namespace, name: str, sizes, cost: str) -> dict:
+    """``{size: (wall ms, cpu ms, nodes, cost)}`` of the bnb of the git revision
+    ``args.baseline`` on the same instances (``--baseline``): its ``python/`` tree is exported
+    to a temporary folder and this script runs there in a child process, before the current
+    tree's solves of the same family (medians of the same repeats and budget)."""
+    import json
+    import subprocess
+    import tempfile
+
+    kind = name.split()[-1]
+    with tempfile.TemporaryDirectory() as folder:
+        archive = subprocess.run(["git", "-C", str(ROOT), "archive", args.baseline, "python"],
+                                 check=True, capture_output=True).stdout
+        subprocess.run(["tar", "-x", "-C", folder], input=archive, check=True)
+        env = {**os.environ, "PYTHONPATH": str(Path(folder) / "python")}
+        spec = f"{kind}:{cost}:{','.join(str(v) for v in sizes)}"
+        out = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--baseline-child",
+                              spec, "--repeats", str(args.repeats), "--budget",
+                              str(args.budget)], env=env, check=True, capture_output=True,
+                             text=True).stdout
+    return {int(k): tuple(v) for k, v in json.loads(out.strip().splitlines()[-1]).items()}
+
+
+def _baseline_child(spec: str, args: argparse.Namespace) -> dict:
+    """The child process of :func:`_baseline_rows`: the family ``kind:cost:sizes`` timed with
+    whatever ``stmpc`` is importable (the exported revision)."""
+    from stmpc.planning import PlannerSettings
+
+    kind, cost, sizes = spec.split(":")
+    make = globals()[FAMILY_MAKERS[kind]]
+    out = {}
+    for size in (int(v) for v in sizes.split(",") if v):
+        cpu: list[float] = []
+        res, times = _timed_plans(make(size, cost=cost), PlannerSettings(solver="bnb"),
+                                  args.repeats, args.budget, cpu=cpu)
+        out[size] = (float(np.median(times)) * 1e3, float(np.median(cpu or times)) * 1e3,
+                     int(res.nodes), float(res.cost))
+    return out
 
 
 def _print_family(title: str, label: str, rows: list[tuple]) -> None:
     print(f"\n{title}")
     header = (f"{label:>4} {'n':>4} {'bnb med':>10} {'IQR':>9} {'nodes':>7} {'bnb cost':>12} "
-              f"{'scip':>10} {'scip/bnb':>9} {'scip cost':>12} {'gurobi':>10} {'gur/bnb':>8}")
+              f"{'scip':>10} {'scip/bnb':>9} {'scip cost':>12} {'gurobi':>10} {'gur/bnb':>8} "
+              f"{'cpu med':>9}")
+    if any(row[7] is not None for row in rows):
+        header += f" {'base med':>9} {'base cpu':>9} {'b nodes':>7} {'base/new':>8}"
     print(header)
     print("-" * len(header))
-    for size, bnb, st, n, scip, gurobi in rows:
+    for size, bnb, st, n, scip, gurobi, cpu, base in rows:
         med = st["median"]
         line = (f"{size:>4} {n:>4d} {med:>10.3f} {st['iqr']:>9.3f} {bnb.nodes:>7d} "
                 f"{bnb.cost:>12.6f}")
@@ -257,6 +319,11 @@ def _print_family(title: str, label: str, rows: list[tuple]) -> None:
             line += f" {'n/a':>10} {'-':>8}"
         else:
             line += f" {gurobi[0] * 1e3:>10.1f} {gurobi[0] * 1e3 / med:>7.2f}x"
+        line += f" {cpu['median']:>9.3f}"
+        if base is not None:
+            same = "" if abs(base[3] - bnb.cost) <= 1e-6 * max(1.0, abs(bnb.cost)) else " !cost"
+            line += (f" {base[0]:>9.3f} {base[1]:>9.3f} {base[2]:>7d} "
+                     f"{base[1] / cpu['median']:>7.2f}x{same}")
         print(line)
 
 
@@ -662,6 +729,10 @@ def build_parser() -> argparse.ArgumentParser:
                         help="steps between re-plans in the warm-start runs (planner)")
     parser.add_argument("--loop-runs", type=int, default=3,
                         help="disturbed runs per case for the warm-start figure (planner)")
+    parser.add_argument("--baseline", metavar="REV",
+                        help="also time the bnb of git revision REV on the family instances "
+                             "(planner section; ratio base/new of the CPU medians)")
+    parser.add_argument("--baseline-child", help=argparse.SUPPRESS)
     parser.add_argument("--quick", action="store_true",
                         help="small family members only (N <= 4, T <= 40), 3 repeats")
     parser.add_argument("--scenarios", type=Path, nargs="+",
@@ -686,6 +757,11 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     """Run the chosen sections in order; the exit code is the first non-zero one."""
     args = build_parser().parse_args(argv)
+    if args.baseline_child:  # child process of --baseline: one JSON line
+        import json
+
+        print(json.dumps(_baseline_child(args.baseline_child, args)))
+        return 0
     if args.scaling_instance:  # child process of the scaling section: one JSON line
         import json
 

@@ -52,3 +52,16 @@ def test_sections_are_a_registry():
     bench = load_bench()
     assert "planner" in bench.SECTIONS
     assert bench.build_parser().parse_args(["--section", "planner"]).section == ["planner"]
+
+
+def test_baseline_revision_is_timed_on_the_same_instances(capsys):
+    bench = load_bench()
+    rows = bench._family_rows("T", [20], bench.drone_horizon, bench.build_parser().parse_args(
+        ["--repeats", "1", "--budget", "0", "--scip-time-limit", "0", "--baseline", "HEAD"]))
+    bench._print_family("horizon", "T", rows)
+    out = capsys.readouterr().out
+    assert "base/new" in out and "!cost" not in out
+    (size, _, _, _, _, _, cpu, base), = rows
+    assert size == 20 and cpu["median"] > 0
+    wall, base_cpu, nodes, cost = base
+    assert abs(cost - 0.932803) < 1e-6 and nodes > 0 and wall > 0 and base_cpu > 0
