@@ -268,6 +268,7 @@ def _search(solver: RowSwitchedQP | BlockQP, inst: Problem1Instance, A: np.ndarr
         seeded = _seed(check, inst.tree, mask0, guess, metric, relax, root.active)
         if seeded is not None:
             best, best_u = seeded.value, seeded.u
+    limit = cut(best)  # prune at or above this value (updated with the incumbent)
     # stack entries: (bound, mask, pending disjunctions, solution or None, parent's working set)
     stack = [(root.value, mask0, tuple(inst.tree.root), root, None)]
     timed_out = False
@@ -276,11 +277,11 @@ def _search(solver: RowSwitchedQP | BlockQP, inst: Problem1Instance, A: np.ndarr
             timed_out = True
             break
         bound, mask, pending, sol, warm = stack.pop()
-        if bound >= cut(best):
+        if bound >= limit:
             continue
         if sol is None:
             sol = relax(mask, warm)
-            if sol.status != 1 or sol.value >= cut(best):
+            if sol.status != 1 or sol.value >= limit:
                 continue
         z, value = sol.u, sol.value
         slack = A @ z - beta
@@ -289,12 +290,13 @@ def _search(solver: RowSwitchedQP | BlockQP, inst: Problem1Instance, A: np.ndarr
         if not open_:
             if value < best:
                 best, best_u = value, z
+                limit = cut(best)
             continue
         if metric is not None:
             alt_dist, disj_dist = _distances(check, slack, metric)
             far = disj_dist[open_]
             order = np.argsort(-far, kind="stable")
-            if lazy and value + 0.5 * far[order[0]] ** 2 >= cut(best):
+            if lazy and value + 0.5 * far[order[0]] ** 2 >= limit:
                 continue
             branch = open_[int(order[0])]
             other = far[order[1]] if len(open_) > 1 else 0.0
@@ -308,15 +310,16 @@ def _search(solver: RowSwitchedQP | BlockQP, inst: Problem1Instance, A: np.ndarr
             child_mask[check.alt_rows[j]] = True
             if lazy:
                 child_bound = value + 0.5 * max(alt_dist[j], other) ** 2
-                if child_bound < cut(best):
+                if child_bound < limit:
                     children.append((child_bound, child_mask, child_pending, None, sol.active))
                 continue
             child = relax(child_mask)
-            if child.status != 1 or child.value >= cut(best):
+            if child.status != 1 or child.value >= limit:
                 continue
             ok = check.satisfied(child.u)
             if all(ok[p] for p in child_pending):
                 best, best_u = child.value, child.u
+                limit = cut(best)
                 continue
             children.append((child.value, child_mask, child_pending, child, None))
         children.sort(key=lambda c: -c[0])

@@ -9,8 +9,8 @@ nonzero of ``H`` or one row couples them). Then, with ``A_i`` the rows of group 
     min ½ uᵀHu = Σ_i min ½ u_iᵀ H_ii u_i   s.t.   A_i u_i ≤ b_i,
 
 the node is infeasible exactly when one block is, and its optimum is the blocks' optima side
-by side. A row of ``A`` that is zero (a predicate that no input moves) is a constant: it holds
-when its bound is ``≥ −PRIMAL_TOL``, the feasibility tolerance of the node QPs.
+by side. A row of ``A`` that is zero (a predicate that no input moves) is a constant; it is
+kept in the first block, whose solver decides it like any row.
 
 Measured on the planar family of ``scripts/bench.py --section planner`` (two decoupled axes,
 replaying every node QP of one search): N = 6 142 → 93 ms, N = 8 850 → 376 ms. Infeasible
@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from stmpc.planning.daqp_adapter import INFEASIBLE, PRIMAL_TOL, QPSolution, RowSwitchedQP
+from stmpc.planning.daqp_adapter import INFEASIBLE, QPSolution, RowSwitchedQP
 
 
 def components(H: np.ndarray | None, A: np.ndarray) -> list[np.ndarray]:
@@ -73,8 +73,7 @@ class BlockQP:
         self._d = d
         self._R = A.shape[0]
         nonzero = A != 0.0
-        self._zero_rows = np.flatnonzero(~nonzero.any(axis=1))
-        owner = np.full(A.shape[0], -1)
+        owner = np.zeros(A.shape[0], dtype=np.int64)  # a zero row goes to the first block
         for g, cols in enumerate(groups):
             owner[nonzero[:, cols].any(axis=1)] = g
         if make_block is None:
@@ -102,28 +101,27 @@ class BlockQP:
         """As :meth:`RowSwitchedQP.solve`: ``row_upper`` ``(R,)`` (``+∞`` switches a row off),
         ``warm`` an earlier solution's ``active`` whose rows are all still switched on."""
         self.solves += 1
-        d = self._d
-        if self._zero_rows.size and np.any(row_upper[self._zero_rows] < -PRIMAL_TOL):
-            return QPSolution(INFEASIBLE, np.zeros(d), float("nan"))
-        n = len(self._blocks)
-        u = np.zeros(d)
-        active = np.zeros(d + self._R, dtype=np.int32)
-        value = 0.0
-        has_active = True
+        blocks, n, first = self._blocks, len(self._blocks), self._first
+        solved = []
         for step in range(n):
-            g = (self._first + step) % n
-            cols, rows, where, solver = self._blocks[g]
+            g = (first + step) % n
+            cols, rows, where, solver = blocks[g]
             sol = solver.solve(row_upper[rows], None if warm is None else warm[where])
             if sol.status != 1:
                 self._first = g
-                return QPSolution(INFEASIBLE, np.zeros(d), float("nan"))
+                return QPSolution(INFEASIBLE, np.zeros(self._d), float("nan"))
+            solved.append((cols, where, sol))
+        u = np.empty(self._d)
+        active = np.zeros(self._d + self._R, dtype=np.int32)
+        value = 0.0
+        for cols, where, sol in solved:
             u[cols] = sol.u
             value += sol.value
             if sol.active is None:
-                has_active = False
-            else:
+                active = None
+            elif active is not None:
                 active[where] = sol.active
-        return QPSolution(1, u, value, active if has_active else None)
+        return QPSolution(1, u, value, active)
 
 
 def node_qp(H: np.ndarray, A: np.ndarray, lower: np.ndarray, upper: np.ndarray
