@@ -104,3 +104,19 @@ def test_l1_blocks_equal_the_joint_lp(seed):
             assert b.value == pytest.approx(a.value, rel=1e-7, abs=1e-9)
             assert float(w @ np.abs(b.u)) == pytest.approx(b.value, rel=1e-7, abs=1e-9)
     assert statuses == {1, -1}
+
+
+def test_a_linear_term_splits_with_the_blocks():
+    rng = np.random.default_rng(7)
+    H, A, lo, hi, _ = _separable(rng, (2, 3), 4)
+    f = rng.normal(size=H.shape[0])
+    joint = RowSwitchedQP(H, f, A, lo, hi)
+    blocks = node_qp(H, A, lo, hi, f)
+    assert isinstance(blocks, BlockQP)
+    for _ in range(20):
+        upper = np.where(rng.random(A.shape[0]) < 0.4,
+                         rng.normal(scale=0.8, size=A.shape[0]), np.inf)
+        a, b = joint.solve(upper), blocks.solve(upper)
+        assert a.status == b.status
+        if a.status == 1:
+            assert b.value == pytest.approx(a.value, rel=1e-7, abs=1e-9)

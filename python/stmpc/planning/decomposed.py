@@ -124,11 +124,14 @@ class BlockQP:
         return QPSolution(1, u, value, active)
 
 
-def node_qp(H: np.ndarray, A: np.ndarray, lower: np.ndarray, upper: np.ndarray
-            ) -> RowSwitchedQP | BlockQP:
-    """The node QP ``min ½ uᵀHu`` over ``(A, lower, upper)``: a :class:`BlockQP` when it
-    separates into two or more blocks, a plain :class:`RowSwitchedQP` otherwise."""
+def node_qp(H: np.ndarray, A: np.ndarray, lower: np.ndarray, upper: np.ndarray,
+            f: np.ndarray | None = None) -> RowSwitchedQP | BlockQP:
+    """The node QP ``min ½ uᵀHu + fᵀu`` (``f`` ``(d,)``, zero when ``None``) over ``(A, lower,
+    upper)``: a :class:`BlockQP` when it separates into two or more blocks (a linear term
+    separates with them), a plain :class:`RowSwitchedQP` otherwise."""
+    f = np.zeros(H.shape[0]) if f is None else np.asarray(f, dtype=float)
     groups = components(H, A)
     if len(groups) < 2:
-        return RowSwitchedQP(H, np.zeros(H.shape[0]), A, lower, upper)
-    return BlockQP(H, A, lower, upper, groups)
+        return RowSwitchedQP(H, f, A, lower, upper)
+    return BlockQP(H, A, lower, upper, groups, lambda cols, rows: RowSwitchedQP(
+        H[np.ix_(cols, cols)], f[cols], A[np.ix_(rows, cols)], lower[cols], upper[cols]))
