@@ -120,3 +120,28 @@ def test_a_linear_term_splits_with_the_blocks():
         assert a.status == b.status
         if a.status == 1:
             assert b.value == pytest.approx(a.value, rel=1e-7, abs=1e-9)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_a_bound_below_the_optimum_answers_no_solution(seed):
+    """``bound``: status −1 when the optimum is above it, the same optimum when below; for
+    blocks (no linear term) too, where each block gets the node's bound."""
+    rng = np.random.default_rng(20 + seed)
+    H, A, lo, hi, _ = _separable(rng, (3, 3), 5)
+    joint = RowSwitchedQP(H, np.zeros(H.shape[0]), A, lo, hi)
+    blocks = node_qp(H, A, lo, hi)
+    met = 0
+    for _ in range(20):
+        upper = np.where(rng.random(A.shape[0]) < 0.5,
+                         rng.normal(scale=0.5, size=A.shape[0]), np.inf)
+        ref = joint.solve(upper)
+        if ref.status != 1 or ref.value < 1e-6:
+            continue
+        met += 1
+        for solver in (joint, blocks):
+            assert solver.solve(upper, bound=0.9 * ref.value).status == -1
+            above = solver.solve(upper, bound=1.1 * ref.value)
+            assert above.status == 1
+            assert above.value == pytest.approx(ref.value, rel=1e-7)
+        assert joint.solve(upper).value == pytest.approx(ref.value, rel=1e-9)  # bound reset
+    assert met >= 3

@@ -252,7 +252,9 @@ def _search(solver: RowSwitchedQP | BlockQP, inst: Problem1Instance, A: np.ndarr
     n_rows = A.shape[0]
     inf_rows = np.full(n_rows, np.inf)
 
-    def relax(mask: np.ndarray, warm=None):
+    def relax(mask: np.ndarray, warm=None, bound: float = np.inf):
+        if bound < np.inf and BOUNDED:  # QP nodes: DAQP stops once its dual bound passes it
+            return solver.solve(np.where(mask, beta, inf_rows), warm, bound)
         return solver.solve(np.where(mask, beta, inf_rows), warm)
 
     def cut(best: float) -> float:
@@ -280,7 +282,7 @@ def _search(solver: RowSwitchedQP | BlockQP, inst: Problem1Instance, A: np.ndarr
         if bound >= limit:
             continue
         if sol is None:
-            sol = relax(mask, warm)
+            sol = relax(mask, warm, limit if lazy else np.inf)
             if sol.status != 1 or sol.value >= limit:
                 continue
         z, value = sol.u, sol.value
@@ -332,6 +334,9 @@ def _search(solver: RowSwitchedQP | BlockQP, inst: Problem1Instance, A: np.ndarr
         rel = (best - low) / max(abs(best), 1e-12)
         return BnbOutcome("time_limit", best_u, best, solver.solves, rel)
     return BnbOutcome("optimal", best_u, best, solver.solves, 0.0)
+
+
+BOUNDED = True
 
 
 def _seed(check: _Checker, tree: Tree, mask0: np.ndarray, guess: np.ndarray,

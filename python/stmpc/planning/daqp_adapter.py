@@ -18,6 +18,9 @@ PRIMAL_TOL = 1e-10
 
 INFEASIBLE = -1
 
+NO_BOUND = 1e30
+"""DAQP's default ``fval_bound`` (no bound on the objective)."""
+
 ACTIVE_UPPER = 1
 """DAQP's sense flag of a constraint active at its upper bound (a warm-start working set)."""
 
@@ -62,6 +65,8 @@ class RowSwitchedQP:
         self._blower = np.concatenate([np.asarray(lower, dtype=float), np.full(r, -np.inf)])
         self.solves = 0
         self._sense = np.zeros(self._bupper.shape[0], dtype=np.int32)
+        self._bound = np.inf
+        self._f_nonzero = bool(np.any(self._f))
         self._model = None
         if self._H is None:  # DAQP 0.11's Model.setup rejects H = None: solve afresh each time
             return
@@ -73,15 +78,27 @@ class RowSwitchedQP:
         settings["primal_tol"] = PRIMAL_TOL
         self._model.settings = settings
 
-    def solve(self, row_upper: np.ndarray, warm: np.ndarray | None = None) -> QPSolution:
+    def solve(self, row_upper: np.ndarray, warm: np.ndarray | None = None,
+              bound: float = np.inf) -> QPSolution:
         """Solve with ``A u ≤ row_upper`` (``+∞`` switches a row off); shape ``(R,)``.
 
         ``warm``: the ``active`` array of an earlier solution whose switched-on rows are all
-        still switched on (a parent node's): DAQP starts from that working set.
+        still switched on (a parent node's): DAQP starts from that working set. ``bound``:
+        DAQP stops as soon as its dual objective, a lower bound on the optimum that grows at
+        every iteration, exceeds it (its ``fval_bound``); the answer is then status −1, as
+        for an infeasible QP: no solution below ``bound``. Used only when ``f = 0`` (checked
+        against ``½ uᵀHu`` on this DAQP version; ignored otherwise).
         """
         bupper = self._bupper
         bupper[self._d:] = row_upper
         self.solves += 1
+        if self._f_nonzero:  # fval_bound is not checked on this objective's scale: unused
+            bound = np.inf
+        if self._model is not None and bound != self._bound:
+            settings = self._model.settings
+            settings["fval_bound"] = bound if bound < np.inf else NO_BOUND
+            self._model.settings = settings
+            self._bound = bound
         if self._model is None:
             u, value, flag, _ = self._daqp.solve(self._H, self._f, self._A, bupper, self._blower,
                                                  primal_tol=PRIMAL_TOL)

@@ -64,12 +64,16 @@ class BlockQP:
     ``make_block(cols, rows)`` builds the solver of the block over the variables ``cols`` and
     the rows ``rows`` of ``A`` (its ``solve`` takes the bounds of those rows); the default is a
     DAQP workspace of ``min ½ u_iᵀ H_ii u_i`` over the box. The value of a node is the sum
-    of the blocks' values (the objective must be a sum over the blocks).
+    of the blocks' values (the objective must be a sum over the blocks). ``nonnegative``:
+    every block's objective is ``≥ 0`` (no linear term), which lets :meth:`solve` pass its
+    ``bound`` to each block.
     """
 
     def __init__(self, H: np.ndarray | None, A: np.ndarray, lower: np.ndarray,
-                 upper: np.ndarray, groups: list[np.ndarray], make_block=None):
+                 upper: np.ndarray, groups: list[np.ndarray], make_block=None,
+                 nonnegative: bool = False):
         d = A.shape[1]
+        self._nonnegative = nonnegative
         self._d = d
         self._R = A.shape[0]
         nonzero = A != 0.0
@@ -77,6 +81,8 @@ class BlockQP:
         for g, cols in enumerate(groups):
             owner[nonzero[:, cols].any(axis=1)] = g
         if make_block is None:
+            self._nonnegative = True
+
             def make_block(cols: np.ndarray, rows: np.ndarray) -> RowSwitchedQP:
                 return RowSwitchedQP(H[np.ix_(cols, cols)], np.zeros(cols.shape[0]),
                                      A[np.ix_(rows, cols)], lower[cols], upper[cols])
@@ -97,19 +103,27 @@ class BlockQP:
         """Number of independent blocks."""
         return len(self._blocks)
 
-    def solve(self, row_upper: np.ndarray, warm: np.ndarray | None = None) -> QPSolution:
+    def solve(self, row_upper: np.ndarray, warm: np.ndarray | None = None,
+              bound: float = np.inf) -> QPSolution:
         """As :meth:`RowSwitchedQP.solve`: ``row_upper`` ``(R,)`` (``+∞`` switches a row off),
-        ``warm`` an earlier solution's ``active`` whose rows are all still switched on."""
+        ``warm`` an earlier solution's ``active`` whose rows are all still switched on,
+        ``bound`` (blocks built with ``nonnegative``: every block's objective is ``≥ 0``)
+        handed to each block less the values of the blocks solved before it."""
         self.solves += 1
         blocks, n, first = self._blocks, len(self._blocks), self._first
+        bounded = self._nonnegative and bound < np.inf
         solved = []
         for step in range(n):
             g = (first + step) % n
             cols, rows, where, solver = blocks[g]
-            sol = solver.solve(row_upper[rows], None if warm is None else warm[where])
+            w = None if warm is None else warm[where]
+            sol = solver.solve(row_upper[rows], w, bound) if bounded else solver.solve(
+                row_upper[rows], w)
             if sol.status != 1:
                 self._first = g
                 return QPSolution(INFEASIBLE, np.zeros(self._d), float("nan"))
+            if bounded:
+                bound -= sol.value  # what the other blocks (each ≥ 0) may still add
             solved.append((cols, where, sol))
         u = np.empty(self._d)
         active = np.zeros(self._d + self._R, dtype=np.int32)
@@ -134,4 +148,5 @@ def node_qp(H: np.ndarray, A: np.ndarray, lower: np.ndarray, upper: np.ndarray,
     if len(groups) < 2:
         return RowSwitchedQP(H, f, A, lower, upper)
     return BlockQP(H, A, lower, upper, groups, lambda cols, rows: RowSwitchedQP(
-        H[np.ix_(cols, cols)], f[cols], A[np.ix_(rows, cols)], lower[cols], upper[cols]))
+        H[np.ix_(cols, cols)], f[cols], A[np.ix_(rows, cols)], lower[cols], upper[cols]),
+        nonnegative=not np.any(f))
