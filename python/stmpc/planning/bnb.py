@@ -39,6 +39,11 @@ combination), and learning conflicting pairs of alternatives from DAQP's multipl
 infeasible nodes (verified by one QP each: the multipliers name 3–6 alternatives, rarely a
 pair, and a learnt pair was never met again).
 
+Node QPs that separate into independent blocks are solved block by block
+(:mod:`stmpc.planning.decomposed`), and every child QP gets the incumbent as DAQP's objective
+bound (``fval_bound``: its dual objective bounds the node's optimum from below and grows at
+every iteration, so a child above the incumbent stops early; DESIGN.md §4.1).
+
 The same search with LP nodes (``max ρ`` over ``(u, ρ)``) gives the largest feasible margin
 exactly (:func:`maximise_margin_bnb`, DESIGN.md §3.3).
 
