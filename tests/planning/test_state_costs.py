@@ -194,3 +194,28 @@ def test_evaluate_needs_states_for_state_terms():
     x = np.array([[5.0], [2.0], [3.0]])
     assert P.evaluate(np.zeros((2, 1)), x) == 1.0 + 4.0 + 2 * 4.0
     assert P.evaluate(np.zeros((2, 1)), x, final=False) == 1.0 + 4.0
+
+
+def test_state_cost_on_separable_node_qps_matches_the_joint_qp(monkeypatch):
+    """The planar model's axes stay independent under a diagonal ``Q`` and terminal weight, so
+    the node QPs are solved block by block with the linear term split between the blocks: the
+    same optimum as with one joint QP per node."""
+    from stmpc.planning import bnb, decomposed
+    from stmpc.planning.decomposed import components
+
+    planar = stmpc.load_problem("planar")
+    n = planar.system.n
+    track = replace(planar, cost=QuadraticInputCost(
+        Q=np.diag(np.linspace(0.02, 0.08, n)), terminal=0.3 * np.eye(n),
+        reference=planar.x0 + 0.5))
+    everything = track.normal_form.all_indices
+    dyn = planner_for(track).dynamics(0)
+    assert len(components(hessian(track.cost, dyn), planner_for(track).rows(0, everything).A)) > 1
+    a = plan(track, 0, track.x0, everything, 0.05, settings=PlannerSettings(solver="bnb"))
+    monkeypatch.setattr(decomposed, "components", lambda H, A: [np.arange(H.shape[0])])
+    bnb._WORKSPACES.clear()
+    joint = replace(track)  # a new scenario object: a new planner, new workspaces
+    b = plan(joint, 0, joint.x0, everything, 0.05, settings=PlannerSettings(solver="bnb"))
+    assert a.status == b.status == "optimal"
+    assert rel_close(a.cost, b.cost, rel=1e-9), (a.cost, b.cost)
+    np.testing.assert_allclose(a.inputs, b.inputs, atol=1e-6)

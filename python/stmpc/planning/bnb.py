@@ -39,6 +39,11 @@ combination), and learning conflicting pairs of alternatives from DAQP's multipl
 infeasible nodes (verified by one QP each: the multipliers name 3–6 alternatives, rarely a
 pair, and a learnt pair was never met again).
 
+Node QPs that separate into independent blocks are solved block by block
+(:mod:`stmpc.planning.decomposed`), and every child QP gets the incumbent as DAQP's objective
+bound (``fval_bound``: its dual objective bounds the node's optimum from below and grows at
+every iteration, so a child above the incumbent stops early; DESIGN.md §4.1).
+
 The same search with LP nodes (``max ρ`` over ``(u, ρ)``) gives the largest feasible margin
 exactly (:func:`maximise_margin_bnb`, DESIGN.md §3.3).
 
@@ -61,6 +66,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from stmpc.planning.daqp_adapter import RowSwitchedQP
+from stmpc.planning.decomposed import BlockQP, node_qp
 from stmpc.planning.instance import Problem1Instance, Tree
 
 _clock = time.perf_counter  # module attribute, so that tests can drive the clock
@@ -168,8 +174,8 @@ class _Offset:
     def solves(self) -> int:
         return self._qp.solves
 
-    def solve(self, row_upper: np.ndarray, warm=None):
-        sol = self._qp.solve(row_upper, warm)
+    def solve(self, row_upper: np.ndarray, warm=None, bound: float = np.inf):
+        sol = self._qp.solve(row_upper, warm, bound - self._c)
         return replace(sol, value=sol.value + self._c) if sol.status == 1 else sol
 
 
@@ -189,10 +195,12 @@ def remember(store: dict[int, tuple], key: np.ndarray, entry: object) -> None:
     store[id(key)] = (weakref.ref(key), entry)
 
 
-def _workspace(inst: Problem1Instance, H: np.ndarray) -> tuple[RowSwitchedQP, np.ndarray]:
-    """The DAQP workspace and the row metric of ``(inst.A, H, box)``, kept while ``inst.A``
-    lives (the planner's cached rows at ``(t, I)``): on the drone at T = 160 the setup alone
-    takes ~11 ms, a fifth of the search."""
+def _workspace(inst: Problem1Instance, H: np.ndarray
+               ) -> tuple[RowSwitchedQP | BlockQP, np.ndarray]:
+    """The DAQP workspace (one per independent block, :mod:`stmpc.planning.decomposed`) and
+    the row metric of ``(inst.A, H, box)``, kept while ``inst.A`` lives (the planner's cached
+    rows at ``(t, I)``): on the drone at T = 160 the setup alone takes ~11 ms, a fifth of the
+    search."""
     entry = cached(_WORKSPACES, inst.A)
     if entry is not None:
         H0, lo, hi, qp, metric = entry
@@ -200,7 +208,7 @@ def _workspace(inst: Problem1Instance, H: np.ndarray) -> tuple[RowSwitchedQP, np
                 and np.array_equal(hi, inst.u_upper)):
             qp.solves = 0
             return qp, metric
-    qp = RowSwitchedQP(H, np.zeros(inst.n_vars), inst.A, inst.u_lower, inst.u_upper)
+    qp = node_qp(H, inst.A, inst.u_lower, inst.u_upper)
     metric = row_metric(H, inst.A, inst.m)
     remember(_WORKSPACES, inst.A, (H.copy(), inst.u_lower.copy(), inst.u_upper.copy(), qp, metric))
     return qp, metric
@@ -258,8 +266,8 @@ def _distances(check: _Checker, slack: np.ndarray, metric: np.ndarray
     return alt, disj
 
 
-def _search(solver: RowSwitchedQP, inst: Problem1Instance, A: np.ndarray, beta: np.ndarray,
-            d: int, gap: float, deadline: float, metric: np.ndarray | None,
+def _search(solver: RowSwitchedQP | BlockQP, inst: Problem1Instance, A: np.ndarray,
+            beta: np.ndarray, d: int, gap: float, deadline: float, metric: np.ndarray | None,
             guess: np.ndarray | None, bounds: bool = True) -> BnbOutcome:
     """Depth-first branch and bound of the module docstring over rows ``A z ≤ beta``.
 
@@ -273,7 +281,9 @@ def _search(solver: RowSwitchedQP, inst: Problem1Instance, A: np.ndarray, beta: 
     n_rows = A.shape[0]
     inf_rows = np.full(n_rows, np.inf)
 
-    def relax(mask: np.ndarray, warm=None):
+    def relax(mask: np.ndarray, warm=None, bound: float = np.inf):
+        if bound < np.inf and BOUNDED:  # QP nodes: DAQP stops once its dual bound passes it
+            return solver.solve(np.where(mask, beta, inf_rows), warm, bound)
         return solver.solve(np.where(mask, beta, inf_rows), warm)
 
     def cut(best: float) -> float:
@@ -289,6 +299,7 @@ def _search(solver: RowSwitchedQP, inst: Problem1Instance, A: np.ndarray, beta: 
         seeded = _seed(check, inst.tree, mask0, guess, metric, relax, root.active)
         if seeded is not None:
             best, best_u = seeded.value, seeded.u
+    limit = cut(best)  # prune at or above this value (updated with the incumbent)
     # stack entries: (bound, mask, pending disjunctions, solution or None, parent's working set)
     stack = [(root.value, mask0, tuple(inst.tree.root), root, None)]
     timed_out = False
@@ -297,11 +308,11 @@ def _search(solver: RowSwitchedQP, inst: Problem1Instance, A: np.ndarray, beta: 
             timed_out = True
             break
         bound, mask, pending, sol, warm = stack.pop()
-        if bound >= cut(best):
+        if bound >= limit:
             continue
         if sol is None:
-            sol = relax(mask, warm)
-            if sol.status != 1 or sol.value >= cut(best):
+            sol = relax(mask, warm, limit if lazy else np.inf)
+            if sol.status != 1 or sol.value >= limit:
                 continue
         z, value = sol.u, sol.value
         slack = A @ z - beta
@@ -310,12 +321,13 @@ def _search(solver: RowSwitchedQP, inst: Problem1Instance, A: np.ndarray, beta: 
         if not open_:
             if value < best:
                 best, best_u = value, z
+                limit = cut(best)
             continue
         if metric is not None:
             alt_dist, disj_dist = _distances(check, slack, metric)
             far = disj_dist[open_]
             order = np.argsort(-far, kind="stable")
-            if lazy and value + 0.5 * far[order[0]] ** 2 >= cut(best):
+            if lazy and value + 0.5 * far[order[0]] ** 2 >= limit:
                 continue
             branch = open_[int(order[0])]
             other = far[order[1]] if len(open_) > 1 else 0.0
@@ -329,15 +341,16 @@ def _search(solver: RowSwitchedQP, inst: Problem1Instance, A: np.ndarray, beta: 
             child_mask[check.alt_rows[j]] = True
             if lazy:
                 child_bound = value + 0.5 * max(alt_dist[j], other) ** 2
-                if child_bound < cut(best):
+                if child_bound < limit:
                     children.append((child_bound, child_mask, child_pending, None, sol.active))
                 continue
             child = relax(child_mask)
-            if child.status != 1 or child.value >= cut(best):
+            if child.status != 1 or child.value >= limit:
                 continue
             ok = check.satisfied(child.u)
             if all(ok[p] for p in child_pending):
                 best, best_u = child.value, child.u
+                limit = cut(best)
                 continue
             children.append((child.value, child_mask, child_pending, child, None))
         children.sort(key=lambda c: -c[0])
@@ -350,6 +363,9 @@ def _search(solver: RowSwitchedQP, inst: Problem1Instance, A: np.ndarray, beta: 
         rel = (best - low) / max(abs(best), 1e-12)
         return BnbOutcome("time_limit", best_u, best, solver.solves, rel)
     return BnbOutcome("optimal", best_u, best, solver.solves, 0.0)
+
+
+BOUNDED = True
 
 
 def _seed(check: _Checker, tree: Tree, mask0: np.ndarray, guess: np.ndarray,
