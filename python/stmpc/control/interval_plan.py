@@ -54,7 +54,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from stmpc.control.interval_bound import sequence_targets
 from stmpc.control.robust_step import FirstInputRows, satisfies
+from stmpc.geometry import ops
 from stmpc.planning import PlannerSettings, plan
 from stmpc.planning.planner import planner_for
 from stmpc.planning.state_targets import shrunk_by_reach, target_rows
@@ -88,12 +90,18 @@ class IntervalChoice:
     j_star: float = float("nan")
 
 
+#: Inflations of ``W``'s vertices tried by the sequence targets, in order (module docstring).
+SEQUENCE_INFLATIONS = (1.02, 1.1)
+
+
 class IntervalPlanner:
-    """State targets and the search over ``k`` for one scenario and its feasible sets."""
+    """State targets, sequence targets and the search over ``k`` for one scenario and its
+    feasible sets."""
 
     def __init__(self, scenario, feasible_sets: FeasibleSets, context: TriggerContext,
                  margin: float = TARGET_MARGIN):
         self.scenario = scenario
+        self._vertices = [np.asarray(v, dtype=float) for v in ops.vertices(scenario.W)]
         self.form = scenario.normal_form
         self.sets = feasible_sets
         self.context = context
@@ -168,6 +176,41 @@ class IntervalPlanner:
                 form.expiring(current, s)
         return out
 
+    # ----------------------------------------------------------------- sequence targets
+    def sequence_plan(self, t: int, x: np.ndarray, indices: frozenset[int], K: float,
+                      first: FirstInputRows, k: int, bound: float, settings: PlannerSettings,
+                      T_max: int):
+        """Problem 1 with the robust first step and the sequence targets of
+        :mod:`stmpc.control.interval_bound` for ``τ ≥ k`` (``W``'s vertices inflated by each
+        of :data:`SEQUENCE_INFLATIONS` in turn), judged by the trigger procedure: the first
+        candidate within ``bound`` whose interval reaches ``k``, else the best one found (or
+        ``None``). Returns ``(result, trigger, solves, solve_time, trigger_time)``."""
+        T = self.form.horizon
+        best, solves, solve_time, judge_time = None, 0, 0.0, 0.0
+        tol = 1e-9 * max(1.0, abs(bound))
+        for inflation in SEQUENCE_INFLATIONS:
+            targets = sequence_targets(self.scenario, t, x, indices, k,
+                                       sequences=[inflation * v for v in self._vertices],
+                                       margin=self.margin, nominal=False)
+            result = plan(self.scenario, t, x, indices, K,
+                          first_input_choices=[first] + targets.choices(), settings=settings)
+            solves += 1
+            solve_time += result.solve_time
+            if not (result.feasible and satisfies(result.inputs[0], first)
+                    and result.cost <= bound + tol):
+                break  # a larger inflation only costs more
+            inputs = np.asarray(result.inputs, dtype=float)[:T - t]
+            start = time.perf_counter()
+            judged = trigger_time(t, x, indices, inputs, self.context, T_max, T)
+            judge_time += time.perf_counter() - start
+            if best is None or judged.tau > best[1].tau:
+                best = (result, judged)
+            if judged.tau >= k:
+                break
+        if best is None:
+            return None, None, solves, solve_time, judge_time
+        return best[0], best[1], solves, solve_time, judge_time
+
     # ----------------------------------------------------------------- the search over k
     def choose(self, t: int, x: np.ndarray, indices: frozenset[int], K: float,
                first: FirstInputRows, default: np.ndarray, default_trigger: TriggerResult,
@@ -188,14 +231,19 @@ class IntervalPlanner:
             return none
         steps = self.targets(t, x, indices, default, k_max)
         k_top = min(k_max, len(steps))
-        if k_top <= tau0:
-            return none
         dyn = planner_for(self.scenario).dynamics(t)
-        solves, spent, judged = 0, 0.0, 0.0
         tol = 1e-9 * max(1.0, abs(bound))
+        # sequence targets first: accepted at once when they earn k_max
+        seq, seq_trigger, solves, solve_time, judged = self.sequence_plan(
+            t, x, indices, K, first, k_max, bound, settings, T_max)
+        candidates = []
+        if seq_trigger is not None and seq_trigger.tau > tau0:
+            candidates.append((seq_trigger.tau, -float(seq.cost), k_max, seq, seq_trigger))
+        if seq_trigger is not None and seq_trigger.tau >= k_max:
+            return self._chosen(t, candidates[0], bound, solves, solve_time, judged, J_star)
 
         def attempt(k: int):
-            nonlocal solves, spent
+            nonlocal solves, solve_time
             choices = [first]
             for step in steps[:k]:
                 for disjunction in step:
@@ -204,31 +252,42 @@ class IntervalPlanner:
             result = plan(self.scenario, t, x, indices, K, first_input_choices=choices,
                           settings=settings)
             solves += 1
-            spent += result.solve_time
+            solve_time += result.solve_time
             ok = (result.feasible and satisfies(result.inputs[0], first)
                   and result.cost <= bound + tol)
             return result if ok else None
 
-        # k_max first, then bisection for the largest k within budget
-        found, found_k = attempt(k_top), k_top
-        if found is None:
-            lo, hi = tau0 + 1, k_top - 1
-            while lo <= hi:
-                mid = (lo + hi + 1) // 2
-                result = attempt(mid)
-                if result is not None:
-                    found, found_k, lo = result, mid, mid + 1
-                else:
-                    hi = mid - 1
-        if found is None:
-            return IntervalChoice(False, None, None, tau0, J_star, bound, solves, spent, 0.0,
-                                  J_star)
-        inputs = np.asarray(found.inputs, dtype=float)[:T - t]
-        start = time.perf_counter()
-        judged_result = trigger_time(t, x, indices, inputs, self.context, T_max, T)
-        judged = time.perf_counter() - start
-        if judged_result.tau <= tau0:
-            return IntervalChoice(False, None, judged_result, found_k, float(found.cost), bound,
-                                  solves, spent, judged, J_star)
-        return IntervalChoice(True, inputs, judged_result, found_k, float(found.cost), bound,
-                              solves, spent, judged, J_star)
+        # state targets: k_max first, then bisection for the largest k within budget
+        found, found_k = None, 0
+        if k_top > tau0:
+            found, found_k = attempt(k_top), k_top
+            if found is None:
+                lo, hi = tau0 + 1, k_top - 1
+                while lo <= hi:
+                    mid = (lo + hi + 1) // 2
+                    result = attempt(mid)
+                    if result is not None:
+                        found, found_k, lo = result, mid, mid + 1
+                    else:
+                        hi = mid - 1
+        if found is not None:
+            inputs = np.asarray(found.inputs, dtype=float)[:T - t]
+            start = time.perf_counter()
+            judged_result = trigger_time(t, x, indices, inputs, self.context, T_max, T)
+            judged += time.perf_counter() - start
+            if judged_result.tau > tau0:
+                candidates.append((judged_result.tau, -float(found.cost), found_k, found,
+                                   judged_result))
+        if not candidates:
+            return IntervalChoice(False, None, None, tau0, J_star, bound, solves, solve_time,
+                                  judged, J_star)
+        return self._chosen(t, max(candidates, key=lambda c: c[:2]), bound, solves, solve_time,
+                            judged, J_star)
+
+    def _chosen(self, t: int, candidate, bound: float, solves: int, solve_time: float,
+                judged: float, J_star: float) -> IntervalChoice:
+        """The accepted :class:`IntervalChoice` of a candidate ``(τ, −cost, k, plan, trigger)``."""
+        _, _, k, result, trigger = candidate
+        inputs = np.asarray(result.inputs, dtype=float)[:self.form.horizon - t]
+        return IntervalChoice(True, inputs, trigger, k, float(result.cost), bound, solves,
+                              solve_time, judged, J_star)
