@@ -221,8 +221,9 @@ _FREE_WEIGHT = 1e-8
 
 
 def schedule_cost_bound(scenario, x0: np.ndarray, indices: frozenset[int],
-                        schedule: tuple[int, ...], K: float = 0.0, problem1: bool = True
-                        ) -> IntervalBound:
+                        schedule: tuple[int, ...], K: float = 0.0, problem1: bool = True,
+                        realised: np.ndarray | None = None,
+                        hint: tuple[tuple[int, int, int], ...] = ()) -> IntervalBound:
     """A lower bound on the cost ``J(u_{t_0:T−1})`` of any run whose trigger instants are
     ``schedule = (t_0, t_1, …)`` (``T`` implied after the last), starting at ``(t_0, x0, I)``.
 
@@ -238,7 +239,10 @@ def schedule_cost_bound(scenario, x0: np.ndarray, indices: frozenset[int],
     continuation past the segment (inputs of its own, variables of the bound that cost nothing:
     they are not applied) meets, ``K`` deep, the G sub-tasks and the U' above whose deadline
     falls after the segment. ``False`` bounds any controller whose intervals the trigger
-    procedure grants. Quadratic input costs only."""
+    procedure grants. ``hint``: an earlier bound's ``witness`` (same scenario and schedule),
+    whose choices are tried first (only the search order changes). ``realised``: the
+    disturbances ``w_{t_0}, w_{t_0+1}, …`` of one run (``(≥ t_last − t_0, n)``) to fix instead
+    (the bound of that run's cost). Quadratic input costs only."""
     cost = scenario.cost
     if not isinstance(cost, QuadraticInputCost):
         raise ValueError("schedule_cost_bound handles quadratic input costs only")
@@ -254,6 +258,12 @@ def schedule_cost_bound(scenario, x0: np.ndarray, indices: frozenset[int],
     dyn = planner_for(scenario).dynamics(t0)
     # variables: u (N·m), realised w before the last trigger, one continuation per segment
     nu, nw = N * m, (ends[-2] - t0) * n
+    fixed = np.zeros(nw)
+    if realised is not None:  # no disturbance variables: their values enter the constants
+        fixed = np.asarray(realised, dtype=float).reshape(-1, n)[:nw // n].reshape(-1)
+        nw_all, nw = nw, 0
+    else:
+        nw_all = nw
     cont_at: list[int | None] = []
     nz = nu + nw
     for seg in range(len(ends) - 1):
@@ -262,10 +272,10 @@ def schedule_cost_bound(scenario, x0: np.ndarray, indices: frozenset[int],
             nz += (T - ends[seg + 1]) * m
         else:
             cont_at.append(None)
-    omega = np.zeros((N + 1, n, nw))  # x_{t0+j} gets Ω_j w
+    omega = np.zeros((N + 1, n, nw_all))  # x_{t0+j} gets Ω_j w
     for j in range(1, N + 1):
         omega[j] = system.A @ omega[j - 1]
-        if (j - 1) * n < nw:
+        if (j - 1) * n < nw_all:
             omega[j][:, (j - 1) * n:j * n] += np.eye(n)
     vertices = [np.asarray(v, dtype=float) for v in ops.vertices(scenario.W)]
     seqs = [np.zeros(n)] + vertices
@@ -276,8 +286,12 @@ def schedule_cost_bound(scenario, x0: np.ndarray, indices: frozenset[int],
         segment), disturbances realised before ``t_seg``, ``drift`` after."""
         M = np.zeros((n, nz))
         M[:, :nu] = dyn.gamma[J]
-        M[:, nu:nu + nw] = omega[J]
-        M[:, nu + (ends[seg] - t0) * n:nu + nw] = 0.0
+        realised_part = omega[J].copy()
+        realised_part[:, (ends[seg] - t0) * n:] = 0.0
+        if nw:
+            M[:, nu:nu + nw] = realised_part
+        else:
+            drift = drift + realised_part @ fixed
         cut = (ends[seg + 1] - t0) * m
         if cont_at[seg] is not None and cut < J * m:
             moved = M[:, cut:nu].copy()
@@ -360,6 +374,7 @@ def schedule_cost_bound(scenario, x0: np.ndarray, indices: frozenset[int],
         np.sum(np.maximum(lower[nu:] ** 2, upper[nu:] ** 2)))
     best = [np.inf, None, ()]
     nodes = [0]
+    preferred = {depth: at for depth, (_, _, at) in enumerate(hint)}
 
     def search(depth: int, upper_rows: np.ndarray, chosen: tuple, warm) -> None:
         nodes[0] += 1
@@ -369,8 +384,10 @@ def schedule_cost_bound(scenario, x0: np.ndarray, indices: frozenset[int],
         if depth == len(decisions):
             best[0], best[1], best[2] = sol.value, sol.u.copy(), chosen
             return
-        _, _, options = decisions[depth]
-        for at, rows in sorted(options, key=lambda o: -_slack(A, b, o[1], sol.u)):
+        s, i, options = decisions[depth]
+        hinted = preferred.get(depth)
+        for at, rows in sorted(options, key=lambda o: (o[0] != hinted,
+                                                       -_slack(A, b, o[1], sol.u))):
             child = upper_rows.copy()
             child[rows] = b[rows]
             search(depth + 1, child, chosen + (decisions[depth][:2] + (at,),), sol.active)
