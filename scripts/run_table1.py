@@ -7,8 +7,9 @@ infeasibility events per cell and mode. Baselines per K: periodic MPC (observe a
 at every instant; recorded with ``T_max = 1``) and the open-loop plan (solve once at t = 0;
 recorded with ``T_max = T``), both with the scenario's robust-first-step setting. The
 interval-aware controller (DESIGN.md §3.10) in the same eight cells, for each budget of
-``--interval`` (default ``0.1,0.3:run``: ε = 0.1 of Problem 1's optimum, ε = 0.3 of the run's
-projected cost): samples per run against the limit ⌈T/T_max⌉ and mean cost against the
+``--interval`` (default ``0.3:run,1.2:plan``: ε = 0.3 of the run's projected cost, the
+controller's default, and ε = 1.2 of Problem 1's optimum, which admits the two-sample plans
+of ``T_max = 10``): samples per run against the limit ⌈T/T_max⌉ and mean cost against the
 default controller's in the same cell.
 
 τ̄ of a cell is the mean over its runs of each run's mean interval between trigger instants
@@ -45,7 +46,7 @@ CSV_COLUMNS = ("controller", "robust_first_step", "T_max", "K", "runs", "tau_pap
                "satisfaction_rate", "infeasible_events", "runs_with_infeasible", "events")
 
 #: The interval-aware controllers of the table: (budget ε, basis), DESIGN.md §3.10.
-INTERVAL_CONFIGS = ((0.1, "plan"), (0.3, "run"))
+INTERVAL_CONFIGS = ((0.3, "run"), (1.2, "plan"))
 
 
 def parse_interval(text: str) -> tuple[tuple[float, str], ...]:
@@ -242,7 +243,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--disturbance", choices=("uniform", "vertex", "zero"), default="uniform")
     p.add_argument("--interval", type=parse_interval, default=INTERVAL_CONFIGS,
                    help="interval-aware budgets EPS[:plan|run], comma separated (default "
-                        "0.1,0.3:run; '' for none)")
+                        "0.3:run,1.2:plan; '' for none)")
     p.add_argument("--out", type=Path, default=ROOT / "results", help="output folder")
     p.add_argument("--resume", action="store_true",
                    help="keep the runs already in <out>/table1_runs.sqlite (default: start "

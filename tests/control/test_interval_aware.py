@@ -179,6 +179,40 @@ def test_interval_aware_under_the_adversary(name, request):
     _check_runs(scenario, on, ("adversarial",), range(2), 0.3, "run")
 
 
+def test_two_samples_at_T_max_10_with_the_sequence_targets(drone):
+    """T_max = 10, a budget that admits the sequence-target plan at t = 0: the first interval
+    is 10 (the default's is 7), every run is satisfied under every disturbance model, the
+    robust first step is kept and every interval-aware plan is within its budget."""
+    on = _controller(drone, 0.05, T_max=10, interval_aware=True, interval_budget=1.2,
+                     interval_budget_basis="plan")
+    default = _controller(drone, 0.05, T_max=10)
+    assert default.run(RunOptions("uniform", 0)).trigger_times[:2] == (0, 7)
+    mean, plans = _check_runs(drone, on, ("uniform", "vertex", "adversarial"), range(3), 1.2,
+                              "plan")
+    assert plans > 0 and mean <= 2.5
+    for disturbance in ("uniform", "vertex"):
+        run = on.run(RunOptions(disturbance, 1))
+        assert run.trigger_times[:2] == (0, 10)
+        assert any(t == 0 and k == 10 and tau == 10 for t, k, _, tau, *_ in
+                   _interval_events(run))
+
+
+def test_sequence_targets_are_necessary_for_the_interval(drone):
+    """No plan earns τ = 10 at t = 0 for less than the schedule bound's floor, and the
+    sequence-target plan the controller applies costs at least that much in its first 10
+    inputs (the bound is a lower bound, the plan an upper one)."""
+    from stmpc.control.interval_bound import interval_cost_bound
+
+    indices = drone.normal_form.all_indices
+    bound = interval_cost_bound(drone, 0, drone.x0, indices, 10, 0.05)
+    on = _controller(drone, 0.05, T_max=10, interval_aware=True, interval_budget=1.2,
+                     interval_budget_basis="plan")
+    run = on.run(RunOptions("uniform", 0))
+    assert run.trigger_times[:2] == (0, 10)
+    applied = drone.cost.evaluate(np.asarray(run.inputs)[:10])
+    assert 0.9 < bound.cost <= applied + 1e-9
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("name,K", [("drone", 0.001), ("drone", 0.05), ("drone", 0.15),
                                     ("drone", 0.3), ("planar", 0.05), ("planar", 0.15),
@@ -243,4 +277,5 @@ def test_command_line_run_and_sweep(tmp_path, capsys):
                  "--interval-budget", "0.1,0.3", "--workers", "1", "--no-progress", "--json",
                  "--out", str(tmp_path / "ia.sqlite")])
     modes = {row["mode"] for row in json.loads(capsys.readouterr().out)["summary"]}
-    assert code == EXIT_OK and modes == {"interval_aware(0.1)", "interval_aware(0.3)"}
+    # the basis defaults to the run's projected cost
+    assert code == EXIT_OK and modes == {"interval_aware(0.1,run)", "interval_aware(0.3,run)"}

@@ -76,8 +76,8 @@ def test_table1_script_small_run(tmp_path, cache_dir):
         rows = list(csv.DictReader(handle))
     assert len(rows) == 26 + 8 * len(table1.INTERVAL_CONFIGS)
     assert tuple(rows[0]) == table1.CSV_COLUMNS
-    assert {r["controller"] for r in rows[26:]} == {"interval_aware(0.1)",
-                                                    "interval_aware(0.3,run)"}
+    assert {r["controller"] for r in rows[26:]} == {"interval_aware(0.3,run)",
+                                                    "interval_aware(1.2)"}
     periodic = [r for r in rows if r["controller"] == "periodic"]
     assert {float(r["samples"]) for r in periodic} == {20.0}
     text = (tmp_path / "table1.md").read_text()

@@ -56,7 +56,7 @@ def _add_run_parser(subparsers: Any) -> None:
                         metavar="EPS", help="cost ≤ (1+EPS)·J* (default: the scenario's)")
     parser.add_argument("--budget-basis", choices=BUDGET_BASES, default=None, metavar="B",
                         dest="interval_budget_basis",
-                        help="J* of: plan (default) or run (spent cost + J*)")
+                        help="run (default: spent cost + J*) or plan (J* alone)")
     parser.add_argument("--solver", choices=SOLVERS, default=None,
                         help="Problem 1 solver (default: controller.solver)")
     parser.add_argument("--backend", choices=BACKENDS, default="python",

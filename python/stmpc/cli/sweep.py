@@ -67,7 +67,7 @@ def sweep_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
                         help="cost ≤ (1+EPS)·J*, comma separated (default: scenario)")
     parser.add_argument("--budget-basis", choices=BUDGET_BASES, default=None, metavar="B",
                         dest="interval_budget_basis",
-                        help="J* of: plan (default) or run (spent cost + J*)")
+                        help="run (default: spent cost + J*) or plan (J* alone)")
     parser.add_argument("--out", type=Path, default=None, metavar="RESULTS",
                         help="results database, e.g. results/sweep.sqlite (resumed when "
                              "present; .sqlite added when there is no suffix)")

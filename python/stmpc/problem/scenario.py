@@ -38,9 +38,9 @@ class ControllerSettings:
     (relative) are passed to the solver. ``interval_aware``: plan for the interval (DESIGN.md
     §3.10): at each trigger choose, among the plans within cost ``(1 + interval_budget)·J*``,
     one that earns a longer trigger interval (off by default; needs the robust first step).
-    ``interval_budget_basis``: what the budget is relative to — ``"plan"`` (Problem 1's optimum
-    ``J*`` at the trigger) or ``"run"`` (the run's projected cost: the cost already applied plus
-    ``J*``).
+    ``interval_budget_basis``: what the budget is relative to — ``"run"`` (the default: the
+    run's projected cost, the cost already applied plus ``J*``) or ``"plan"`` (Problem 1's
+    optimum ``J*`` at the trigger).
     """
 
     K: float = 0.15
@@ -50,8 +50,8 @@ class ControllerSettings:
     time_limit: float = 60.0
     gap: float = 1e-9
     interval_aware: bool = False
-    interval_budget: float = 0.1
-    interval_budget_basis: Literal["plan", "run"] = "plan"
+    interval_budget: float = 0.3
+    interval_budget_basis: Literal["plan", "run"] = "run"
 
 
 @dataclass(frozen=True)

@@ -43,8 +43,8 @@ The format (every table and key below; ``#`` marks optional entries)::
     time_limit = 60.0                    # seconds, > 0
     gap = 1e-9                           # relative, >= 0
     interval_aware = false               # plan for the interval (DESIGN.md §3.10)
-    interval_budget = 0.1                # relative extra cost allowed, >= 0
-    interval_budget_basis = "plan"       # plan (J* at the trigger) | run (spent + J*)
+    interval_budget = 0.3                # relative extra cost allowed, >= 0
+    interval_budget_basis = "run"        # run (spent + J*) | plan (J* at the trigger)
     [simulation]                         # optional, defaults of SimulationSettings
     disturbance = "uniform"              # uniform | vertex | zero | adversarial (DESIGN.md §4)
     runs = 20                            # >= 1
