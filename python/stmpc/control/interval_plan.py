@@ -20,15 +20,22 @@ falls inside the window (else never). The belief the trigger procedure predicts 
 contained in ``x̂_{t+j} ⊕ E_j``; with every piece's remaining set ``J ⊆ I_j`` the sets' monotone
 closure (``J ⊆ I ⇒ 𝔛^I ⊆ 𝔛^J``, DESIGN.md §3.9) makes the targets imply safety at every step.
 The planner solves Problem 1 plus the targets for ``k`` (its minimal cost ``J_k``; the targets
-are nested in ``k``, so ``J_k`` grows with ``k``) and accepts ``k`` when ``J_k ≤ (1 + ε)·J*``
-(``interval_budget_basis = "plan"``, the default), or, relative to the run's projected cost,
-when ``c + J_k ≤ (1 + ε)·(c + J*)`` with ``c`` the cost the run has applied before ``t``
-(``"run"``: a trigger whose remaining cost is small then has the run's budget, not a tenth of
-that small remainder):
-``k = k_max`` first, then a bisection over ``τ* + 1 … k_max − 1`` for the largest ``k`` within
-budget (at most ``1 + ⌈log₂(k_max − τ* − 1)⌉`` extra solves). The trigger procedure stays the
-judge: the candidate is kept only when its realised interval exceeds ``τ*``; otherwise the
-default plan is applied.
+are nested in ``k``, so ``J_k`` grows with ``k``) and accepts ``k`` when, relative to the run's
+projected cost, ``c + J_k ≤ (1 + ε)·(c + J*)`` with ``c`` the cost the run has applied before
+``t`` (``interval_budget_basis = "run"``, the default: a trigger whose remaining cost is small
+then has the run's budget, not a fraction of that small remainder), or ``J_k ≤ (1 + ε)·J*``
+(``"plan"``): ``k = k_max`` first, then a bisection over ``τ* + 1 … k_max − 1`` for the largest
+``k`` within budget (at most ``1 + ⌈log₂(k_max − τ* − 1)⌉`` extra solves).
+
+Before the state targets, the *sequence targets* of :mod:`stmpc.control.interval_bound` are
+tried at ``k_max``: X, the G sub-tasks and the witness of every U' whose deadline falls inside
+the interval, imposed on the constant disturbance sequences at the vertices of ``W`` (inflated
+by :data:`SEQUENCE_INFLATIONS`), each sequence with its own witness instant. They are necessary
+for the interval, not sufficient (the judge decides), and unlike the state targets they let
+the disturbance tube sweep through a region narrower than itself — the drone's ``F[0,8]`` from
+``t = 0``, whose 8-step spread (±1.1) exceeds the region (±1). The trigger procedure stays the
+judge of every candidate: the one with the longest realised interval (then the cheaper) is kept
+when that interval exceeds ``τ*``; otherwise the default plan is applied.
 
 The guarantee is unchanged: every candidate is a solution of Problem 1 at ``K`` *with* the robust
 first step (the step's disjunction is always among the constraints, checked again on the
