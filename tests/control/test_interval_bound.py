@@ -77,3 +77,32 @@ def test_schedule_bound_with_realised_and_favourable_disturbances():
     assert fixed.cost == pytest.approx(1.0 / 3, rel=1e-6)
     free = schedule_cost_bound(scenario, np.zeros(1), indices, (0, 2), problem1=False)
     assert free.cost == pytest.approx(0.27, rel=1e-6)
+
+
+@pytest.mark.slow
+def test_interval_bound_script_and_a_real_two_sample_run():
+    """scripts/interval_bound.py's cell on one seed is consistent (LB_0 ≤ floor ≤ LB_r), and
+    the schedule bound of a run's own disturbances is below what the interval-aware controller's
+    two-sample run with those disturbances actually costs."""
+    import importlib.util
+    from dataclasses import replace
+    from pathlib import Path
+
+    from stmpc import load_problem
+    from stmpc.control.closed_loop import RunOptions, SelfTriggeredController
+
+    path = Path(__file__).resolve().parents[2] / "scripts" / "interval_bound.py"
+    spec = importlib.util.spec_from_file_location("interval_bound_script", path)
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    drone = load_problem("drone")
+    row = script.cell_bounds(drone, 0.05, "uniform", 1, 0.05, {})
+    assert row["lb0"] <= row["floor"] <= row["lb_mean"] + 1e-12
+    on = SelfTriggeredController(drone, replace(drone.controller, K=0.05, T_max=10,
+                                                interval_aware=True, interval_budget=1.2,
+                                                interval_budget_basis="plan"))
+    run = on.run(RunOptions("uniform", 1))
+    assert run.trigger_times == (0, 10)
+    bound = schedule_cost_bound(drone, drone.x0, drone.normal_form.all_indices, (0, 10), 0.05,
+                                realised=np.asarray(run.disturbances))
+    assert 1.0 < bound.cost <= run.cost + 1e-9
