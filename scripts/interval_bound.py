@@ -17,7 +17,7 @@ A mean of at most 2.2 samples over 20 runs leaves at most 4 runs with more than 
 cost is at least ``(Σ of the 16 smallest LB_r + 4·LB_0) / 20``; when that exceeds 1.15 times
 the default controller's mean cost, the target is unattainable in that cell. ``LB_r`` is
 nondecreasing in ``K`` (a larger margin only adds rows), so the cells with ``K ≤ 0.05`` share
-the bound computed at ``K = 0.001``. Example::
+the bound computed at ``K = 0.001``. Example (about 11 min on a shared 2-core machine)::
 
     python scripts/interval_bound.py --runs 20
 """
@@ -72,7 +72,9 @@ def cell_bounds(scenario, K: float, disturbance: str, runs: int, K_bound: float,
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=20)
-    parser.add_argument("--disturbances", default="uniform,vertex")
+    parser.add_argument("--disturbances", default="uniform",
+                        help="comma separated (vertex: its branch and bound takes over 20 min "
+                             "a cell on a shared 2-core machine)")
     args = parser.parse_args(argv)
     from stmpc import load_problem
 
