@@ -20,15 +20,22 @@ falls inside the window (else never). The belief the trigger procedure predicts 
 contained in ``x̂_{t+j} ⊕ E_j``; with every piece's remaining set ``J ⊆ I_j`` the sets' monotone
 closure (``J ⊆ I ⇒ 𝔛^I ⊆ 𝔛^J``, DESIGN.md §3.9) makes the targets imply safety at every step.
 The planner solves Problem 1 plus the targets for ``k`` (its minimal cost ``J_k``; the targets
-are nested in ``k``, so ``J_k`` grows with ``k``) and accepts ``k`` when ``J_k ≤ (1 + ε)·J*``
-(``interval_budget_basis = "plan"``, the default), or, relative to the run's projected cost,
-when ``c + J_k ≤ (1 + ε)·(c + J*)`` with ``c`` the cost the run has applied before ``t``
-(``"run"``: a trigger whose remaining cost is small then has the run's budget, not a tenth of
-that small remainder):
-``k = k_max`` first, then a bisection over ``τ* + 1 … k_max − 1`` for the largest ``k`` within
-budget (at most ``1 + ⌈log₂(k_max − τ* − 1)⌉`` extra solves). The trigger procedure stays the
-judge: the candidate is kept only when its realised interval exceeds ``τ*``; otherwise the
-default plan is applied.
+are nested in ``k``, so ``J_k`` grows with ``k``) and accepts ``k`` when, relative to the run's
+projected cost, ``c + J_k ≤ (1 + ε)·(c + J*)`` with ``c`` the cost the run has applied before
+``t`` (``interval_budget_basis = "run"``, the default: a trigger whose remaining cost is small
+then has the run's budget, not a fraction of that small remainder), or ``J_k ≤ (1 + ε)·J*``
+(``"plan"``): ``k = k_max`` first, then a bisection over ``τ* + 1 … k_max − 1`` for the largest
+``k`` within budget (at most ``1 + ⌈log₂(k_max − τ* − 1)⌉`` extra solves).
+
+Before the state targets, the *sequence targets* of :mod:`stmpc.control.interval_bound` are
+tried at ``k_max``: X, the G sub-tasks and the witness of every U' whose deadline falls inside
+the interval, imposed on the constant disturbance sequences at the vertices of ``W`` (inflated
+by :data:`SEQUENCE_INFLATIONS`), each sequence with its own witness instant. They are necessary
+for the interval, not sufficient (the judge decides), and unlike the state targets they let
+the disturbance tube sweep through a region narrower than itself — the drone's ``F[0,8]`` from
+``t = 0``, whose 8-step spread (±1.1) exceeds the region (±1). The trigger procedure stays the
+judge of every candidate: the one with the longest realised interval (then the cheaper) is kept
+when that interval exceeds ``τ*``; otherwise the default plan is applied.
 
 The guarantee is unchanged: every candidate is a solution of Problem 1 at ``K`` *with* the robust
 first step (the step's disjunction is always among the constraints, checked again on the
@@ -54,7 +61,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from stmpc.control.interval_bound import sequence_targets
 from stmpc.control.robust_step import FirstInputRows, satisfies
+from stmpc.geometry import ops
 from stmpc.planning import PlannerSettings, plan
 from stmpc.planning.planner import planner_for
 from stmpc.planning.state_targets import shrunk_by_reach, target_rows
@@ -88,12 +97,18 @@ class IntervalChoice:
     j_star: float = float("nan")
 
 
+#: Inflations of ``W``'s vertices tried by the sequence targets, in order (module docstring).
+SEQUENCE_INFLATIONS = (1.02, 1.1)
+
+
 class IntervalPlanner:
-    """State targets and the search over ``k`` for one scenario and its feasible sets."""
+    """State targets, sequence targets and the search over ``k`` for one scenario and its
+    feasible sets."""
 
     def __init__(self, scenario, feasible_sets: FeasibleSets, context: TriggerContext,
                  margin: float = TARGET_MARGIN):
         self.scenario = scenario
+        self._vertices = [np.asarray(v, dtype=float) for v in ops.vertices(scenario.W)]
         self.form = scenario.normal_form
         self.sets = feasible_sets
         self.context = context
@@ -168,6 +183,41 @@ class IntervalPlanner:
                 form.expiring(current, s)
         return out
 
+    # ----------------------------------------------------------------- sequence targets
+    def sequence_plan(self, t: int, x: np.ndarray, indices: frozenset[int], K: float,
+                      first: FirstInputRows, k: int, bound: float, settings: PlannerSettings,
+                      T_max: int):
+        """Problem 1 with the robust first step and the sequence targets of
+        :mod:`stmpc.control.interval_bound` for ``τ ≥ k`` (``W``'s vertices inflated by each
+        of :data:`SEQUENCE_INFLATIONS` in turn), judged by the trigger procedure: the first
+        candidate within ``bound`` whose interval reaches ``k``, else the best one found (or
+        ``None``). Returns ``(result, trigger, solves, solve_time, trigger_time)``."""
+        T = self.form.horizon
+        best, solves, solve_time, judge_time = None, 0, 0.0, 0.0
+        tol = 1e-9 * max(1.0, abs(bound))
+        for inflation in SEQUENCE_INFLATIONS:
+            targets = sequence_targets(self.scenario, t, x, indices, k,
+                                       sequences=[inflation * v for v in self._vertices],
+                                       margin=self.margin, nominal=False)
+            result = plan(self.scenario, t, x, indices, K,
+                          first_input_choices=[first] + targets.choices(), settings=settings)
+            solves += 1
+            solve_time += result.solve_time
+            if not (result.feasible and satisfies(result.inputs[0], first)
+                    and result.cost <= bound + tol):
+                break  # a larger inflation only costs more
+            inputs = np.asarray(result.inputs, dtype=float)[:T - t]
+            start = time.perf_counter()
+            judged = trigger_time(t, x, indices, inputs, self.context, T_max, T)
+            judge_time += time.perf_counter() - start
+            if best is None or judged.tau > best[1].tau:
+                best = (result, judged)
+            if judged.tau >= k:
+                break
+        if best is None:
+            return None, None, solves, solve_time, judge_time
+        return best[0], best[1], solves, solve_time, judge_time
+
     # ----------------------------------------------------------------- the search over k
     def choose(self, t: int, x: np.ndarray, indices: frozenset[int], K: float,
                first: FirstInputRows, default: np.ndarray, default_trigger: TriggerResult,
@@ -188,14 +238,19 @@ class IntervalPlanner:
             return none
         steps = self.targets(t, x, indices, default, k_max)
         k_top = min(k_max, len(steps))
-        if k_top <= tau0:
-            return none
         dyn = planner_for(self.scenario).dynamics(t)
-        solves, spent, judged = 0, 0.0, 0.0
         tol = 1e-9 * max(1.0, abs(bound))
+        # sequence targets first: accepted at once when they earn k_max
+        seq, seq_trigger, solves, solve_time, judged = self.sequence_plan(
+            t, x, indices, K, first, k_max, bound, settings, T_max)
+        candidates = []
+        if seq_trigger is not None and seq_trigger.tau > tau0:
+            candidates.append((seq_trigger.tau, -float(seq.cost), k_max, seq, seq_trigger))
+        if seq_trigger is not None and seq_trigger.tau >= k_max:
+            return self._chosen(t, candidates[0], bound, solves, solve_time, judged, J_star)
 
         def attempt(k: int):
-            nonlocal solves, spent
+            nonlocal solves, solve_time
             choices = [first]
             for step in steps[:k]:
                 for disjunction in step:
@@ -204,31 +259,42 @@ class IntervalPlanner:
             result = plan(self.scenario, t, x, indices, K, first_input_choices=choices,
                           settings=settings)
             solves += 1
-            spent += result.solve_time
+            solve_time += result.solve_time
             ok = (result.feasible and satisfies(result.inputs[0], first)
                   and result.cost <= bound + tol)
             return result if ok else None
 
-        # k_max first, then bisection for the largest k within budget
-        found, found_k = attempt(k_top), k_top
-        if found is None:
-            lo, hi = tau0 + 1, k_top - 1
-            while lo <= hi:
-                mid = (lo + hi + 1) // 2
-                result = attempt(mid)
-                if result is not None:
-                    found, found_k, lo = result, mid, mid + 1
-                else:
-                    hi = mid - 1
-        if found is None:
-            return IntervalChoice(False, None, None, tau0, J_star, bound, solves, spent, 0.0,
-                                  J_star)
-        inputs = np.asarray(found.inputs, dtype=float)[:T - t]
-        start = time.perf_counter()
-        judged_result = trigger_time(t, x, indices, inputs, self.context, T_max, T)
-        judged = time.perf_counter() - start
-        if judged_result.tau <= tau0:
-            return IntervalChoice(False, None, judged_result, found_k, float(found.cost), bound,
-                                  solves, spent, judged, J_star)
-        return IntervalChoice(True, inputs, judged_result, found_k, float(found.cost), bound,
-                              solves, spent, judged, J_star)
+        # state targets: k_max first, then bisection for the largest k within budget
+        found, found_k = None, 0
+        if k_top > tau0:
+            found, found_k = attempt(k_top), k_top
+            if found is None:
+                lo, hi = tau0 + 1, k_top - 1
+                while lo <= hi:
+                    mid = (lo + hi + 1) // 2
+                    result = attempt(mid)
+                    if result is not None:
+                        found, found_k, lo = result, mid, mid + 1
+                    else:
+                        hi = mid - 1
+        if found is not None:
+            inputs = np.asarray(found.inputs, dtype=float)[:T - t]
+            start = time.perf_counter()
+            judged_result = trigger_time(t, x, indices, inputs, self.context, T_max, T)
+            judged += time.perf_counter() - start
+            if judged_result.tau > tau0:
+                candidates.append((judged_result.tau, -float(found.cost), found_k, found,
+                                   judged_result))
+        if not candidates:
+            return IntervalChoice(False, None, None, tau0, J_star, bound, solves, solve_time,
+                                  judged, J_star)
+        return self._chosen(t, max(candidates, key=lambda c: c[:2]), bound, solves, solve_time,
+                            judged, J_star)
+
+    def _chosen(self, t: int, candidate, bound: float, solves: int, solve_time: float,
+                judged: float, J_star: float) -> IntervalChoice:
+        """The accepted :class:`IntervalChoice` of a candidate ``(τ, −cost, k, plan, trigger)``."""
+        _, _, k, result, trigger = candidate
+        inputs = np.asarray(result.inputs, dtype=float)[:self.form.horizon - t]
+        return IntervalChoice(True, inputs, trigger, k, float(result.cost), bound, solves,
+                              solve_time, judged, J_star)
