@@ -25,7 +25,7 @@ from typing import Literal
 
 import numpy as np
 
-LPStatus = Literal["optimal", "infeasible", "unbounded", "error"]
+LPStatus = Literal["optimal", "infeasible", "unbounded", "error", "skipped"]
 
 _local = threading.local()
 _EMPTY_INT = np.zeros(0, dtype=np.int32)
@@ -180,13 +180,17 @@ def solve_lp(
 
 
 def maximize_many(
-    A_ub: np.ndarray, b_ub: np.ndarray, directions: np.ndarray
+    A_ub: np.ndarray, b_ub: np.ndarray, directions: np.ndarray,
+    stop_above: np.ndarray | None = None,
 ) -> tuple[np.ndarray, tuple[LPStatus, ...]]:
     """``max_{A_ub x ≤ b_ub} d_k·x`` for every row ``d_k`` of ``directions`` ``(k, n)``.
 
     One model is loaded and only the objective changes between solves (warm start), which is
     about twice as fast as ``k`` separate :func:`solve_lp` calls. Returns the values ``(k,)``
-    (``+inf`` unbounded, ``−inf`` infeasible, NaN on error) and the statuses.
+    (``+inf`` unbounded, ``−inf`` infeasible, NaN on error) and the statuses. With
+    ``stop_above`` ``(k,)``, the solves stop after the first direction whose optimum exceeds
+    its threshold (a containment test needs no more); the rest stay NaN with status
+    ``"skipped"``.
     """
     D = np.atleast_2d(np.asarray(directions, dtype=float))
     A = np.ascontiguousarray(A_ub, dtype=float)
@@ -201,6 +205,9 @@ def maximize_many(
     values[0] = -first.value if first.status != "error" else np.nan
     if first.status == "infeasible":
         return np.full(k, -np.inf), tuple(["infeasible"] * k)
+    limit = None if stop_above is None else np.asarray(stop_above, dtype=float).reshape(k)
+    if limit is not None and values[0] > limit[0]:
+        return values, tuple(statuses + ["skipped"] * (k - 1))  # type: ignore[list-item]
     if first.status == "error":  # no shared model to warm-start from: solve each one
         for j in range(1, k):
             res = solve_lp(-D[j], A, b)
@@ -220,4 +227,51 @@ def maximize_many(
             status = res.status
             values[j] = -res.value if status != "error" else np.nan
         statuses.append(status)  # type: ignore[arg-type]
+        if limit is not None and values[j] > limit[j]:
+            statuses += ["skipped"] * (k - 1 - j)  # type: ignore[list-item]
+            break
     return values, tuple(statuses)
+
+
+def solve_sparse_lp(c: np.ndarray, A, row_lo: np.ndarray, row_hi: np.ndarray,
+                    lo: np.ndarray, hi: np.ndarray, presolve: bool = True) -> LPResult:
+    """``min c·x  s.t.  row_lo ≤ A x ≤ row_hi,  lo ≤ x ≤ hi`` with a sparse ``A``.
+
+    ``A`` is anything :func:`scipy.sparse.csr_matrix` accepts, shape ``(m, n)``; the other
+    arrays have shapes ``(n,)`` and ``(m,)`` (``±inf``: no bound). For the few large,
+    structured LPs of the geometry (thousands of variables, mostly zero coefficients), which
+    :func:`solve_lp` would load densely; presolve is on by default here (it pays off at this
+    size). Same statuses and retry policy as :func:`solve_lp`.
+    """
+    from scipy.sparse import csr_matrix
+
+    M = csr_matrix(A, dtype=float)
+    M.eliminate_zeros()
+    c = np.ascontiguousarray(c, dtype=float).reshape(-1)
+    m, n = M.shape
+    row_lo, row_hi = np.asarray(row_lo, dtype=float), np.asarray(row_hi, dtype=float)
+    lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
+    if not (np.all(np.isfinite(c)) and np.all(np.isfinite(M.data))) or np.isnan(
+            np.concatenate([row_lo, row_hi, lo, hi])).any():
+        return LPResult("error", np.full(n, np.nan), np.nan)
+    h = _solver()
+    h.clearModel()
+    if presolve:
+        h.setOptionValue("presolve", "on")
+    try:
+        loaded = h.addCols(n, c, lo, hi, 0, _EMPTY_INT, _EMPTY_INT, _EMPTY_FLOAT)
+        if m and loaded != _local.error:
+            loaded = h.addRows(m, row_lo, row_hi, M.nnz, M.indptr[:-1].astype(np.int32),
+                               M.indices.astype(np.int32), M.data)
+        if loaded == _local.error:
+            return LPResult("error", np.full(n, np.nan), np.nan)
+        h.run()
+        status = _local.status.get(h.getModelStatus(), "error")
+        if status == "unbounded_or_infeasible":
+            status = "error"
+        x = np.array(h.getSolution().col_value) if status == "optimal" else np.full(n, np.nan)
+    finally:
+        h.setOptionValue("presolve", "off")
+    value = float(c @ x) if status == "optimal" else \
+        {"infeasible": np.inf, "unbounded": -np.inf}.get(status, np.nan)
+    return LPResult(status, x, value)  # type: ignore[arg-type]

@@ -292,10 +292,12 @@ def is_subset(inner: HPolytope, outer: HPolytope, tol: float = TOL) -> bool:
         return is_empty(inner, tol)
     if Ao.shape[0] == 0:
         return True
-    values, statuses = maximize_many(inner.A, inner.b, Ao)
+    values, statuses = maximize_many(inner.A, inner.b, Ao, stop_above=bo + tol)
+    if "skipped" in statuses or np.any(values > bo + tol):
+        return False  # a row of ``outer`` is exceeded (an optimum, so a true witness)
     if "error" in statuses:
         raise SolverError("subset LP failed")
-    return bool(np.all(values <= bo + tol))
+    return True
 
 
 # ---------------------------------------------------------------------------------------------

@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from stmpc.geometry import approx, ops
+from stmpc.geometry import approx, inner_preimage, ops, product
 from stmpc.geometry.polytope import HPolytope
 from stmpc.reach.task_geometry import TaskGeometry
 from stmpc.tolerances import SAFETY_MARGIN, depth
@@ -43,7 +43,7 @@ CACHE_FORMAT = 1
 #: Version of :func:`compute_feasible_sets`' output, part of the cache file name: bump it whenever
 #: a change to the recursion changes the sets it returns, so that no entry computed by an older
 #: version is loaded.
-SETS_ALGORITHM = 3
+SETS_ALGORITHM = 4
 
 #: Size knob of the feasible sets: a robust pre-image with more than ``MAX_ROWS_PER_DIM · n``
 #: rows is replaced by an inner approximation with at most that many (plus ``2n`` box rows),
@@ -56,6 +56,25 @@ MAX_ROWS_PER_DIM = 16
 #: complement) multiply the members at every step; the drone and the planar scenario never
 #: reach it.
 MAX_MEMBERS = 24
+
+#: Dynamics whose largest coupled block (:func:`stmpc.geometry.product.dynamics_blocks`) has
+#: at most this many states get the exact pre-image (:func:`stmpc.geometry.ops.preimage_robust`:
+#: the drone, the planar and the 3-D double-integrator scenarios, all of 2-D blocks, and the
+#: 3-state guarantee scenarios); larger blocks (coupled dynamics in 4+ states) with an
+#: invertible ``A`` the inner one of :mod:`stmpc.geometry.inner_preimage` (one LP, no vertex
+#: enumeration). ``docs/DESIGN.md`` §5a.
+EXACT_PREIMAGE_DIM = 3
+
+
+def uses_inner_preimage(system, U: HPolytope) -> bool:
+    """Whether the recursion takes the inner pre-image route for ``system`` and ``U``
+    (a coupled block of more than :data:`EXACT_PREIMAGE_DIM` states, ``A`` invertible)."""
+    A = np.atleast_2d(np.asarray(system.A, dtype=float))
+    B = np.asarray(system.B, dtype=float).reshape(A.shape[0], -1)
+    if A.shape[0] <= EXACT_PREIMAGE_DIM or np.linalg.cond(A) > 1e10:
+        return False
+    blocks = product.dynamics_blocks(A, B, np.zeros((0, A.shape[0])), U.A)
+    return max(len(states) for states, _ in blocks) > EXACT_PREIMAGE_DIM
 
 
 @dataclass
@@ -121,14 +140,15 @@ class FeasibleSets:
 
 
 def compute_feasible_sets(scenario, progress: Callable[[int], None] | None = None,
-                          max_rows: int | None = None, max_members: int | None = None
-                          ) -> FeasibleSets:
+                          max_rows: int | None = None, max_members: int | None = None,
+                          inner_route: bool | None = None) -> FeasibleSets:
     """The backward recursion for ``scenario`` (:class:`~stmpc.problem.scenario.Scenario`).
 
     ``progress(t)`` is called after each instant is done (``T`` down to ``0``). ``max_rows``:
     the size knob (default ``MAX_ROWS_PER_DIM · n``; ``0`` keeps every pre-image exact).
     ``max_members``: at most this many members per ``(t, I)``, the largest kept
-    (:func:`keep_largest`; default :data:`MAX_MEMBERS`, ``0``: no limit).
+    (:func:`keep_largest`; default :data:`MAX_MEMBERS`, ``0``: no limit). ``inner_route``:
+    the pre-image route (default :func:`uses_inner_preimage`; ``False`` forces the exact one).
     ``stats`` counts the pre-images, the polytopes, the pre-images reduced by the knob and the
     smallest shrink factor used (``1``: none).
     """
@@ -143,21 +163,35 @@ def compute_feasible_sets(scenario, progress: Callable[[int], None] | None = Non
     limit = MAX_ROWS_PER_DIM * form.dim if max_rows is None else max_rows
     member_limit = MAX_MEMBERS if max_members is None else max_members
     reduced: list[float] = []
+    inner = uses_inner_preimage(system, U) if inner_route is None else inner_route
+    n_uncertified = 0
+    by_member: dict[int, tuple[HPolytope, HPolytope | None]] = {}
 
     def preimages_of(t: int, indices: frozenset[int]) -> list[HPolytope]:
-        nonlocal n_rpre
+        nonlocal n_rpre, n_uncertified
         key = (t, indices)
         if key not in preimages:
             out = []
             for S in members.get(key, ()):
-                pre = ops.preimage_robust(S, system.A, system.B, U, W)
+                if id(S) in by_member:  # the same member in another (t + 1, I): same pre-image
+                    if by_member[id(S)][1] is not None:
+                        out.append(by_member[id(S)][1])
+                    continue
+                if inner:
+                    found = inner_preimage.preimage_inner(S, system.A, system.B, U, W)
+                    n_uncertified += not found.certified
+                    pre = found.polytope
+                else:
+                    pre = ops.preimage_robust(S, system.A, system.B, U, W)
                 n_rpre += 1
                 if limit and pre.n_constraints > limit:
                     reduction = approx.inner_reduce(pre, limit)
                     reduced.append(reduction.shrink)
                     pre = reduction.polytope
-                if ops.has_interior(pre):
-                    out.append(pre)
+                keep = pre if ops.has_interior(pre) else None
+                by_member[id(S)] = (S, keep)  # S kept alive: its id stays unique
+                if keep is not None:
+                    out.append(keep)
             preimages[key] = out
         return preimages[key]
 
@@ -197,7 +231,8 @@ def compute_feasible_sets(scenario, progress: Callable[[int], None] | None = Non
     elapsed = time.perf_counter() - start
     sets = FeasibleSets(T, members, scenario.model_hash(), elapsed)
     sets.stats = {"preimages": float(n_rpre), "polytopes": float(sets.n_polytopes),
-                  "reduced": float(len(reduced)), "min_shrink": min(reduced, default=1.0)}
+                  "reduced": float(len(reduced)), "min_shrink": min(reduced, default=1.0),
+                  "inner_route": float(inner), "uncertified": float(n_uncertified)}
     return sets
 
 
@@ -275,6 +310,11 @@ def prune_contained(polytopes: list[HPolytope]) -> list[HPolytope]:
         for j in np.flatnonzero(nested[k]):
             q = polytopes[j]
             if j == k:
+                continue
+            if q is p:  # the same object twice (monotone closure): keep the first
+                if j < k:
+                    dominated = True
+                    break
                 continue
             if ops.is_subset(p, q) and (j < k or not ops.is_subset(q, p)):
                 dominated = True

@@ -1,0 +1,236 @@
+"""A sound *inner* robust pre-image by one LP, without vertex enumeration (DESIGN.md §3.1).
+
+``RPre(S) = {x : ∃u ∈ U, A x + B u ∈ S ⊖ W}`` is the projection onto ``x`` of the lifted
+polytope ``L = {(x, u) : C x + D u ≤ d}`` with ``C = [A_T A; 0]``, ``D = [A_T B; A_U]``,
+``d = [b_T; b_U]`` (``T = S ⊖ W = {A_T y ≤ b_T}``, exact in H-form). The exact projection needs
+the ridges of ``T ⊕ (−B U)`` (or a Fourier–Motzkin/vertex elimination), whose size explodes on
+coupled dynamics in 4+ dimensions (``docs/DESIGN.md`` §5a). This module computes instead
+
+    Q = y + λ Q₀ ⊆ RPre(S),      Q₀ = {z : A_T A z ≤ b_T − A_T B u*}
+
+— a translate and scaling of the pre-image for the one input ``u*`` (the ``u`` part of the
+Chebyshev centre of ``L``), so ``Q`` has the rows of ``S`` mapped by ``A`` (never more rows
+than ``S``) — with the largest ``λ`` such that an *affine selector* ``u(z) = Γ z + β`` keeps
+``(y + λ z, u(z)) ∈ L`` for every ``z ∈ Q₀``. By Farkas' lemma (Q₀ nonempty and bounded) that
+holds iff some ``Λ ≥ 0`` has
+
+    Λ H₀ = λ C + D Γ,      Λ h₀ ≤ d − C y − D β          (H₀ z ≤ h₀ the rows of Q₀),
+
+which is *linear* in ``(Λ, λ, y, Γ, β)`` (the encoding of H-polytope-in-projection containment
+of Sadraddini & Tedrake, "Linear encodings for polytope containment problems", CDC 2019, with
+the projection's lifting restricted to an affine map): one sparse LP with
+``rows(L) · rows(Q₀)`` multipliers, maximising ``λ``. ``(λ, y, Γ, β) = (1, 0, 0, u*)`` is
+feasible, so ``Q ⊇ Q₀`` (never worse than fixing the input).
+
+Soundness (direction **inner**): every ``x ∈ Q`` has ``u = u(z) ∈ U`` with
+``A x + B u ∈ S ⊖ W``, so ``Q ⊆ RPre(S)``. The LP's solution is not trusted: ``Λ`` is clipped
+to ``≥ 0``, the equality residual ``R = Λ H₀ − λ C − D Γ`` is bounded on the bounding box of
+``Q₀`` (``|R z| ≤ |R| |z|``) and the inequality ``Λ h₀ + |R| ρ ≤ d − C y − D β`` is checked in
+floating point; if it fails, ``Q₀`` itself (exact for ``u*``) is returned. The affine selector
+is what makes the set smaller than the exact pre-image (a piecewise selector would be exact);
+``λ`` and the selector are reported.
+
+Measured against the exact route (``ops.preimage_robust`` + the row knob of
+:mod:`stmpc.geometry.approx`) in ``docs/DESIGN.md`` §5a.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import sparse
+
+from stmpc.geometry import ops
+from stmpc.geometry.lp import solve_lp, solve_sparse_lp
+from stmpc.geometry.polytope import HPolytope
+
+#: Relative margin kept on the right-hand sides of the containment LP (HiGHS' feasibility
+#: tolerance is ~1e-7 absolute; the a-posteriori check decides, this only makes it pass).
+MARGIN = 1e-7
+
+#: Upper bound on the scale ``λ`` (the pre-image is bounded, this only keeps the LP bounded
+#: when ``S`` is degenerate).
+MAX_SCALE = 1e3
+
+#: Shape of the map ``M`` in ``Q = y + M Q₀``: ``"scale"`` (``λ I``), ``"diagonal"`` or ``"full"``.
+MAP = "diagonal"
+
+#: Multipliers per target row of the containment LP, per state dimension
+#: (:func:`_multiplier_support`; ``0``: all, the full encoding).
+NEIGHBOURS_PER_DIM = 0
+
+
+@dataclass(frozen=True, eq=False)
+class InnerPreimage:
+    """The result of :func:`preimage_inner`: ``polytope ⊆ RPre(S)``, the scale ``λ`` of the
+    fixed-input template (``0``: empty) and whether the LP's certificate was accepted
+    (``False``: the template ``Q₀`` itself, or empty)."""
+
+    polytope: HPolytope
+    scale: float
+    certified: bool
+
+
+def preimage_inner(S: HPolytope, A: np.ndarray, B: np.ndarray, U: HPolytope,
+                   W: HPolytope | None, tol: float = ops.TOL) -> InnerPreimage:
+    """An inner approximation of ``RPre(S) = {x : ∃u ∈ U, A x + B u ⊕ W ⊆ S}`` (module
+    docstring); ``A`` ``(n, n)`` invertible, ``B`` ``(n, m)``, ``S`` and ``U`` bounded.
+
+    Returns an empty polytope when the lifted set has no interior (the caller drops
+    members without interior anyway, DESIGN.md §3.1).
+    """
+    A = np.atleast_2d(np.asarray(A, dtype=float))
+    B = np.asarray(B, dtype=float).reshape(A.shape[0], -1)
+    n, m = B.shape
+    target = S if W is None else ops.pontryagin_difference(S, W, tol)
+    AT, bT, empty = ops.unit_rows(target, tol)
+    AU, bU, u_empty = ops.unit_rows(U, tol)
+    if empty or u_empty or AT.shape[0] == 0:
+        return InnerPreimage(HPolytope.empty(n), 0.0, False)
+    C = np.vstack([AT @ A, np.zeros((AU.shape[0], n))])
+    D = np.vstack([AT @ B, AU])
+    d = np.concatenate([bT, bU])
+    # the input u*: Chebyshev centre of the lifted set (rows scaled to unit norm in (x, u))
+    lifted = HPolytope(np.hstack([C, D]), d)
+    centre, radius = ops.chebyshev_ball(lifted, tol)
+    if not radius > tol:
+        return InnerPreimage(HPolytope.empty(n), 0.0, False)
+    u_star = centre[n:]
+    H0 = AT @ A
+    norms = np.linalg.norm(H0, axis=1)
+    H0, h0 = H0 / norms[:, None], (bT - AT @ B @ u_star) / norms
+    template = HPolytope(H0, h0)
+    found = _largest_scale(H0, h0, C, D, d)
+    if found is not None:
+        Mmap, y, G, beta, Lam = found
+        if np.linalg.cond(Mmap) < 1e8 and \
+                _certified(H0, h0, C, D, d, Mmap, y, G, beta, Lam, template):
+            # Q = y + M Q0 = {x : H0 M⁻¹ (x − y) ≤ h0}
+            rows = np.linalg.solve(Mmap.T, H0.T).T
+            scale = float(abs(np.linalg.det(Mmap)) ** (1.0 / n))
+            return InnerPreimage(HPolytope(rows, h0 + rows @ y), scale, True)
+    return InnerPreimage(template, 1.0, False)
+
+
+def _multiplier_support(H0: np.ndarray, C: np.ndarray, neighbours: int) -> np.ndarray:
+    """Boolean ``(r, q)``: which multipliers ``Λ_ij`` are variables. A row of ``C`` over the
+    target (nonzero) may combine the ``neighbours`` rows of ``H₀`` closest in angle to it (its
+    own facet and the adjacent ones, where ``max (C_i M + D_i Γ)·z`` is attained for a map
+    near the identity); a row over ``U`` alone (zero in ``C``) may combine all. Fixing the
+    others at zero only shrinks the LP's feasible set: still sound, possibly smaller."""
+    r, q = C.shape[0], H0.shape[0]
+    if neighbours <= 0 or neighbours >= q:
+        return np.ones((r, q), dtype=bool)
+    norms = np.linalg.norm(C, axis=1)
+    over_target = norms > 0.0
+    mask = np.ones((r, q), dtype=bool)
+    cos = (C[over_target] / norms[over_target, None]) @ H0.T
+    nearest = np.argsort(-cos, axis=1)[:, :neighbours]
+    sub = np.zeros((int(over_target.sum()), q), dtype=bool)
+    np.put_along_axis(sub, nearest, True, axis=1)
+    mask[over_target] = sub
+    return mask
+
+
+def _largest_scale(H0: np.ndarray, h0: np.ndarray, C: np.ndarray, D: np.ndarray,
+                   d: np.ndarray, shape: str | None = None, neighbours: int | None = None):
+    """``(M, y, Γ, β, Λ)`` maximising ``trace M`` subject to the Farkas conditions of the module
+    docstring (one sparse LP), or ``None`` when the LP does not end optimal. ``shape``:
+    ``"scale"`` (``M = λ I``), ``"diagonal"`` or ``"full"`` (default :data:`MAP`);
+    ``neighbours``: :func:`_multiplier_support` (default :data:`NEIGHBOURS_PER_DIM` · n)."""
+    shape = MAP if shape is None else shape
+    r, n = C.shape
+    q = H0.shape[0]
+    m = D.shape[1]
+    K = NEIGHBOURS_PER_DIM * n if neighbours is None else neighbours
+    mask = _multiplier_support(H0, C, K)
+    pi, pj = np.nonzero(mask)  # multiplier variables Λ_{pi, pj}
+    n_lam = len(pi)
+    if shape == "scale":
+        basis = np.eye(n).reshape(1, -1)
+    elif shape == "diagonal":
+        basis = np.stack([np.outer(e, e).reshape(-1) for e in np.eye(n)])
+    else:
+        basis = np.eye(n * n)
+    k = basis.shape[0]
+    # variable layout: Λ (masked) | μ (k: M = Σ μ_j basis_j) | y (n) | Γ (m·n) | β (m)
+    i_M = n_lam
+    i_y = i_M + k
+    i_G = i_y + n
+    i_beta = i_G + m * n
+    n_var = i_beta + m
+    # equality rows (i, c) ↦ i·n + c:  Σ_j Λ_ij H0_jc − (C M)_ic − Σ_l D_il Γ_lc = 0
+    rows = [np.repeat(pi * n, n) + np.tile(np.arange(n), n_lam)]
+    cols = [np.repeat(np.arange(n_lam), n)]
+    vals = [H0[pj].reshape(-1)]
+    CM = (np.kron(C, np.eye(n)) @ basis.T)  # (r·n, k): (C M)_ic = CM[i·n + c] · μ
+    ri, ci = np.nonzero(CM)
+    rows.append(ri)
+    cols.append(i_M + ci)
+    vals.append(-CM[ri, ci])
+    Di, Dl = np.nonzero(D)
+    for c in range(n):
+        rows.append(Di * n + c)
+        cols.append(i_G + Dl * n + c)
+        vals.append(-D[Di, Dl])
+    # inequality rows r·n + i:  Σ_j Λ_ij h0_j + C_i·y + D_i·β ≤ d_i − margin
+    rows.append(r * n + pi)
+    cols.append(np.arange(n_lam))
+    vals.append(h0[pj])
+    Ci, Cc = np.nonzero(C)
+    rows.append(r * n + Ci)
+    cols.append(i_y + Cc)
+    vals.append(C[Ci, Cc])
+    rows.append(r * n + Di)
+    cols.append(i_beta + Dl)
+    vals.append(D[Di, Dl])
+    M = sparse.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                          shape=(r * n + r, n_var))
+    rhs = d - MARGIN * (1.0 + np.abs(d))
+    row_lo = np.concatenate([np.zeros(r * n), np.full(r, -np.inf)])
+    row_hi = np.concatenate([np.zeros(r * n), rhs])
+    lo = np.full(n_var, -np.inf)
+    hi = np.full(n_var, np.inf)
+    lo[:n_lam] = 0.0
+    lo[i_M:i_y], hi[i_M:i_y] = -MAX_SCALE, MAX_SCALE
+    if shape != "full":
+        lo[i_M:i_y] = 0.0
+    cost = np.zeros(n_var)
+    cost[i_M:i_y] = -basis @ np.eye(n).reshape(-1)  # trace
+    res = solve_sparse_lp(cost, M, row_lo, row_hi, lo, hi)
+    if not res.ok:
+        return None
+    x = res.x
+    Lam = np.zeros((r, q))
+    Lam[pi, pj] = np.maximum(x[:n_lam], 0.0)
+    Mmap = (basis.T @ x[i_M:i_y]).reshape(n, n)
+    return (Mmap, x[i_y:i_G], x[i_G:i_beta].reshape(m, n), x[i_beta:], Lam)
+
+
+def _certified(H0, h0, C, D, d, Mmap, y, G, beta, Lam, template: HPolytope) -> bool:
+    """The a-posteriori check of the module docstring: for every ``z ∈ Q₀``,
+    ``C (y + M z) + D (Γ z + β) ≤ d``, from ``Λ`` and the box of ``Q₀``."""
+    lower, upper = _box(template)
+    if not (np.all(np.isfinite(lower)) and np.all(np.isfinite(upper))):
+        return False
+    R = Lam @ H0 - C @ Mmap - D @ G
+    # max over the box of −R z (the row is (λC + DΓ) z = Λ H0 z − R z)
+    worst = np.maximum(-R * lower, -R * upper).sum(axis=1)
+    lhs = Lam @ h0 + worst + C @ y + D @ beta
+    return bool(np.all(lhs <= d))
+
+
+def _box(P: HPolytope) -> tuple[np.ndarray, np.ndarray]:
+    """Bounding box of ``P`` by ``2n`` LPs (``±inf`` where an LP fails: not certified)."""
+    n = P.dim
+    lower, upper = np.empty(n), np.empty(n)
+    for k in range(n):
+        e = np.zeros(n)
+        e[k] = 1.0
+        hi = solve_lp(-e, P.A, P.b)
+        lo = solve_lp(e, P.A, P.b)
+        upper[k] = -hi.value if hi.ok else np.inf
+        lower[k] = lo.value if lo.ok else -np.inf
+    pad = 1e-6 * (1.0 + np.maximum(np.abs(lower), np.abs(upper)))  # LP optima are rounded
+    return lower - pad, upper + pad
