@@ -38,6 +38,25 @@ def test_lp_redundancy_keeps_exactly_the_qhull_facets(n, seed):
     assert R.n_constraints == len(distinct)
 
 
+@pytest.mark.parametrize("seed", range(3))
+def test_lp_redundancy_never_enlarges_the_set_among_nearly_parallel_rows(seed):
+    """A row nearly parallel to a facet and tighter than it by ~1e-7 somewhere (within HiGHS'
+    tolerance) must not be dropped in favour of the facet: every row dropped is implied by
+    the kept ones (checked exactly by the vertices of the result)."""
+    rng = np.random.default_rng(seed)
+    n = 5
+    P, centre, _ = random_polytope(rng, n, m=4 * n)
+    P = ops.remove_redundancy(P, method="lp")
+    tilt = rng.normal(size=(P.n_constraints, n)) * 1e-7
+    near = P.A + tilt
+    near /= np.linalg.norm(near, axis=1)[:, None]
+    Q = HPolytope(np.vstack([P.A, near]), np.concatenate([P.b, P.b - 1e-8]))
+    R = ops.remove_redundancy(Q, method="lp")
+    V = qhull_vertices(R, centre)  # vertices of the (possibly enlarged) result
+    slack = V @ ops.unit_rows(Q)[0].T - ops.unit_rows(Q)[1]
+    assert slack.max() <= 1e-9  # R ⊆ Q: no row was dropped that cuts R
+
+
 def test_lp_redundancy_of_an_empty_and_a_flat_set():
     n = 5
     box = HPolytope.box(np.zeros(n), np.ones(n))

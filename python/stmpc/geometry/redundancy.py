@@ -11,17 +11,21 @@ tests row ``i`` only against the facets ``K`` found so far:
    (b_j − a_j·c) / (a_j·d)``, is a facet when the minimum is attained once. The normals
    ``d = a_i`` certify most facets with one matrix product, no LP;
 3. for each row ``i`` still undecided: ``x* = argmax {a_i·x : x ∈ K ∩ box}`` (the box only
-   keeps the LP bounded; it contains ``P``). If ``a_i·x* ≤ b_i + tol`` the row is redundant
+   keeps the LP bounded; it contains ``P``). If ``a_i·x* ≤ b_i − margin`` the row is redundant
    (redundant for ``K ⊆ rows``, hence for all); otherwise the ray from ``c`` to ``x*`` leaves
    ``P`` through a facet ``f``, which joins ``K``, and row ``i`` is tested again (at most once
    per facet found).
 
 So the number of LPs is ``m + (number of facets)``, each with at most ``|K| + n`` rows.
 
-Soundness: a row is dropped only on an LP optimum ``≤ b_i + tol`` over a *subset* of the rows,
-so the result can exceed ``P`` by at most ``tol`` along a dropped normal; keeping a redundant
-row (a tie in the ray shooting) changes nothing. An LP failure keeps the row (and raises
-nothing): the result is then still the same set, only not minimal.
+Soundness: a row is dropped only on an LP optimum ``≤ b_i − margin`` over a *subset* of the
+rows, with ``margin = DROP_MARGIN · (1 + |b_i|)`` larger than HiGHS' optimality and feasibility
+tolerances (~1e-7): an optimum reported that far below ``b_i`` certifies redundancy even if
+the solver's answer is off by its tolerance, so dropping never enlarges the set (a row that is
+tighter by ~1e-7 among nearly parallel rows is kept, not dropped). A row redundant by less
+than the margin is kept, and keeping a redundant row (or a tie in the ray shooting) changes
+nothing. An LP failure keeps the row (and raises nothing): the result is then still the same
+set, only not minimal.
 
 Measured against the vertex route of :func:`stmpc.geometry.ops.remove_redundancy` (cdd's
 ``h_to_v`` + incidence): see ``docs/DESIGN.md`` ("Set representation at scale").
@@ -32,6 +36,10 @@ from __future__ import annotations
 import numpy as np
 
 from stmpc.geometry.lp import solve_lp
+
+#: Relative margin below ``b_i`` that an LP optimum must reach for row ``i`` to be dropped
+#: (module docstring: a tolerance-aware redundancy certificate).
+DROP_MARGIN = 1e-6
 
 
 def _first_hit(A: np.ndarray, b: np.ndarray, c: np.ndarray, D: np.ndarray
@@ -75,8 +83,11 @@ def nonredundant_rows(A: np.ndarray, b: np.ndarray, centre: np.ndarray, lower: n
                 facet[i] = True
                 break
             x = res.x
+            if A[i] @ x <= b[i] - DROP_MARGIN * (1.0 + abs(b[i])):
+                break  # redundant, with a margin beyond the LP's tolerance
             if A[i] @ x <= b[i] + tol:
-                break  # redundant
+                facet[i] = True  # redundant or nearly so: kept (same set, maybe not minimal)
+                break
             f, ok = _first_hit(A, b, centre, (x - centre)[None])
             f, ok = int(f[0]), bool(ok[0])
             if f < 0 or f == i or not ok or facet[f]:
