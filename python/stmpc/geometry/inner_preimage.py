@@ -42,19 +42,38 @@ import numpy as np
 from scipy import sparse
 
 from stmpc.geometry import ops
-from stmpc.geometry.lp import solve_lp, solve_sparse_lp
+from stmpc.geometry.lp import (
+    IncrementalLP,
+    maximize_many_with_duals,
+    solve_lp,
+    solve_sparse_lp,
+)
 from stmpc.geometry.polytope import HPolytope
 
 #: Relative margin kept on the right-hand sides of the containment LP (HiGHS' feasibility
 #: tolerance is ~1e-7 absolute; the a-posteriori check decides, this only makes it pass).
-MARGIN = 1e-7
+MARGIN = 1e-6
 
 #: Upper bound on the scale ``λ`` (the pre-image is bounded, this only keeps the LP bounded
 #: when ``S`` is degenerate).
 MAX_SCALE = 1e3
 
-#: Shape of the map ``M`` in ``Q = y + M Q₀``: ``"scale"`` (``λ I``), ``"diagonal"`` or ``"full"``.
-MAP = "diagonal"
+#: Shape of the map ``M`` in ``Q = y + M Q₀``: ``"scale"`` (``λ I``, Farkas only),
+#: ``"diagonal"``, ``"lower"`` (triangular, cuts only) or ``"full"``.
+MAP = "full"
+
+#: How the containment LP is solved: ``"cuts"`` (cutting planes over a small master LP,
+#: :func:`_largest_scale_by_cuts`, diagonal map) or ``"farkas"`` (one LP with every
+#: multiplier, :func:`_largest_scale`, any :data:`MAP`).
+METHOD = "cuts"
+
+#: Objective of the cutting-plane master: ``"volume"`` (``Σ log s_k``, by the tangents at
+#: :data:`TANGENTS`) or ``"trace"`` (``Σ s_k``).
+OBJECTIVE = "volume"
+TANGENTS = (0.25, 0.5, 0.7, 0.85, 1.0, 1.2, 1.5, 2.0, 3.0, 5.0)
+
+#: Rounds of cutting planes before giving up (then the fixed-input template is used).
+MAX_ROUNDS = 60
 
 #: Multipliers per target row of the containment LP, per state dimension
 #: (:func:`_multiplier_support`; ``0``: all, the full encoding).
@@ -101,7 +120,8 @@ def preimage_inner(S: HPolytope, A: np.ndarray, B: np.ndarray, U: HPolytope,
     norms = np.linalg.norm(H0, axis=1)
     H0, h0 = H0 / norms[:, None], (bT - AT @ B @ u_star) / norms
     template = HPolytope(H0, h0)
-    found = _largest_scale(H0, h0, C, D, d)
+    found = _largest_scale(H0, h0, C, D, d) if METHOD == "farkas" else \
+        _largest_scale_by_cuts(H0, h0, C, D, d, centre[:n])
     if found is not None:
         Mmap, y, G, beta, Lam = found
         if np.linalg.cond(Mmap) < 1e8 and \
@@ -206,6 +226,115 @@ def _largest_scale(H0: np.ndarray, h0: np.ndarray, C: np.ndarray, D: np.ndarray,
     Lam[pi, pj] = np.maximum(x[:n_lam], 0.0)
     Mmap = (basis.T @ x[i_M:i_y]).reshape(n, n)
     return (Mmap, x[i_y:i_G], x[i_G:i_beta].reshape(m, n), x[i_beta:], Lam)
+
+
+def _largest_scale_by_cuts(H0: np.ndarray, h0: np.ndarray, C: np.ndarray, D: np.ndarray,
+                           d: np.ndarray, z_centre: np.ndarray, rounds: int = MAX_ROUNDS):
+    """The LP of :func:`_largest_scale` for a diagonal ``M = diag(s)``, by cutting planes
+    instead of multipliers: the master LP over ``(s, y, Γ, β)`` (``2n + mn + m`` variables)
+    asks the containment only at finitely many points ``z`` of ``Q₀`` per row; each round
+    adds, for every row ``i``, the maximiser over ``Q₀`` of the row's current direction
+    ``C_i diag(s) + D_i Γ`` (warm-started LPs) when it violates the row. When no row is
+    violated, the multipliers of those maximisations are ``Λ`` (row by row) for the check of
+    :func:`_certified`. ``None`` if the rounds run out or an LP fails."""
+    r, n = C.shape
+    m = D.shape[1]
+    if MAP == "diagonal":
+        entries = [(k, k) for k in range(n)]
+    elif MAP == "lower":
+        entries = [(k, k) for k in range(n)] + [(j, k) for j in range(n) for k in range(j)]
+    else:
+        entries = [(k, k) for k in range(n)] + [(j, k) for j in range(n) for k in range(n)
+                                                if j != k]
+    el = np.array([e[0] for e in entries])
+    ek = np.array([e[1] for e in entries])
+    p_M = len(entries)  # the first n are the diagonal
+    # variable layout: M entries (p_M) | y (n) | Γ (m·n, row-major) | β (m)
+    # … | t (n): t_k ≤ log M_kk by tangents, the objective Σ t_k (= log det M for a
+    # diagonal or triangular M: the volume)
+    i_y = p_M
+    i_G, i_beta = i_y + n, i_y + n + m * n
+    i_t = i_beta + m
+    n_var = i_t + (n if OBJECTIVE == "volume" else 0)
+    rhs = d - MARGIN * (1.0 + np.abs(d))
+    tight = d - 0.5 * MARGIN * (1.0 + np.abs(d))  # separation: a violation beyond half the margin
+    eye = np.eye(n)
+    start = [z_centre]
+    for e in np.vstack([eye, -eye]):
+        res = solve_lp(-e, H0, h0)
+        if not res.ok:
+            return None
+        start.append(res.x)
+    points = [np.array(start)] * r  # per row: the points of Q0 asked so far
+
+    def cut_rows(i: int, Z: np.ndarray) -> np.ndarray:
+        """Rows of ``(C_i diag(s) + D_i Γ) z + C_i y + D_i β ≤ rhs_i`` for the points ``Z``."""
+        k = len(Z)
+        out = np.zeros((k, n_var))
+        out[:, :p_M] = C[i][el][None, :] * Z[:, ek]
+        out[:, i_y:i_G] = C[i]
+        out[:, i_G:i_beta] = (D[i][:, None, None] * Z[None, :, :]).transpose(1, 0, 2).reshape(k, -1)
+        out[:, i_beta:i_t] = D[i]
+        return out
+
+    extra = n_var - i_t
+    bounds_lo = np.concatenate([np.zeros(n), np.full(p_M - n, -MAX_SCALE), np.full(n, -np.inf),
+                                np.full(m * n, -MAX_SCALE), np.full(m, -np.inf),
+                                np.full(extra, -np.inf)])
+    bounds_hi = np.concatenate([np.full(p_M, MAX_SCALE), np.full(n, np.inf),
+                                np.full(m * n, MAX_SCALE), np.full(m, np.inf),
+                                np.full(extra, np.inf)])
+    cost = np.zeros(n_var)
+    if extra:
+        cost[i_t:] = -1.0
+        master = IncrementalLP(cost, bounds_lo, bounds_hi)
+        for a in TANGENTS:  # t_k − s_k / a ≤ log a − 1
+            rows = np.zeros((n, n_var))
+            rows[np.arange(n), np.arange(n)] = -1.0 / a
+            rows[np.arange(n), i_t + np.arange(n)] = 1.0
+            master.add_rows(rows, np.full(n, np.log(a) - 1.0))
+    else:
+        cost[:n] = -1.0
+        master = IncrementalLP(cost, bounds_lo, bounds_hi)
+    for i in range(r):
+        master.add_rows(cut_rows(i, points[i]), np.full(len(points[i]), rhs[i]))
+    for _ in range(rounds):
+        res = master.solve()
+        if not res.ok:
+            return None
+        Mmap = np.zeros((n, n))
+        Mmap[el, ek] = res.x[:p_M]
+        y = res.x[i_y:i_G]
+        G = res.x[i_G:i_beta].reshape(m, n)
+        beta = res.x[i_beta:i_t]
+        Wd = C @ Mmap + D @ G  # directions (C M + D Γ)_i
+        values, Z, duals, ok = maximize_many_with_duals(H0, h0, Wd)
+        if not ok:
+            return None
+        violated = values + C @ y + D @ beta > tight
+        if not violated.any():
+            return Mmap, y, G, beta, _polish(duals, H0, Wd)
+        for i in np.flatnonzero(violated):
+            master.add_rows(cut_rows(i, Z[i][None]), rhs[i:i + 1])
+    return None
+
+
+def _polish(Lam: np.ndarray, H0: np.ndarray, Wd: np.ndarray) -> np.ndarray:
+    """The multipliers re-solved on their support: ``Λ_i`` with ``Λ_i H₀ = w_i`` to rounding
+    (least squares over the rows where the solver's ``Λ_i`` is positive), kept only where the
+    result is nonnegative and closer; the solver's own duals are exact only to ~1e-7."""
+    out = Lam.copy()
+    for i, w in enumerate(Wd):
+        support = np.flatnonzero(Lam[i] > 1e-12)
+        if len(support) == 0:
+            continue
+        sol, *_ = np.linalg.lstsq(H0[support].T, w, rcond=None)
+        if np.all(sol >= 0.0):
+            trial = np.zeros_like(Lam[i])
+            trial[support] = sol
+            if np.abs(trial @ H0 - w).max() < np.abs(Lam[i] @ H0 - w).max():
+                out[i] = trial
+    return out
 
 
 def _certified(H0, h0, C, D, d, Mmap, y, G, beta, Lam, template: HPolytope) -> bool:

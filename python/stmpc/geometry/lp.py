@@ -275,3 +275,77 @@ def solve_sparse_lp(c: np.ndarray, A, row_lo: np.ndarray, row_hi: np.ndarray,
     value = float(c @ x) if status == "optimal" else \
         {"infeasible": np.inf, "unbounded": -np.inf}.get(status, np.nan)
     return LPResult(status, x, value)  # type: ignore[arg-type]
+
+
+def maximize_many_with_duals(
+    A_ub: np.ndarray, b_ub: np.ndarray, directions: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+    """Like :func:`maximize_many` (warm-started, one model), also returning each maximiser
+    ``(k, n)`` and the multipliers ``(k, m)`` of the rows (``λ ≥ 0`` with ``λ A_ub = d_k`` up
+    to the solver's tolerance: a Farkas certificate of ``d_k·x ≤ λ b_ub`` on the polytope).
+    The last value is ``False`` when some LP did not end optimal (then nothing is valid)."""
+    D = np.atleast_2d(np.asarray(directions, dtype=float))
+    A = np.ascontiguousarray(A_ub, dtype=float)
+    b = np.asarray(b_ub, dtype=float).reshape(-1)
+    k, n = D.shape
+    m = A.shape[0]
+    values, X, duals = np.full(k, np.nan), np.full((k, n), np.nan), np.zeros((k, m))
+    if k == 0:
+        return values, X, duals, True
+    first = solve_lp(-D[0], A, b)
+    if not first.ok:
+        return values, X, duals, False
+    h = _solver()
+    idx = np.arange(n, dtype=np.int32)
+    for j in range(k):
+        if j:
+            h.changeColsCost(n, idx, -D[j])
+            h.run()
+            if _local.status.get(h.getModelStatus(), "error") != "optimal":
+                return values, X, duals, False
+        sol = h.getSolution()
+        X[j] = np.array(sol.col_value)
+        values[j] = float(D[j] @ X[j])
+        duals[j] = np.maximum(-np.array(sol.row_dual), 0.0)  # min −d·x: duals ≤ 0
+    return values, X, duals, True
+
+
+class IncrementalLP:
+    """``min c·x  s.t.  A x ≤ b,  lo ≤ x ≤ hi`` where rows are added between solves, on a
+    HiGHS object of its own (the dual simplex restarts from the previous basis: cutting-plane
+    loops). Same statuses as :func:`solve_lp`."""
+
+    def __init__(self, c: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
+        try:
+            from highspy._core import _Highs as Highs
+        except ImportError:  # pragma: no cover - other highspy layouts
+            from highspy import Highs
+        _solver()  # the status tables
+        self._h = h = Highs()
+        h.setOptionValue("output_flag", False)
+        h.setOptionValue("log_to_console", False)
+        h.setOptionValue("threads", 1)
+        self.n = n = len(c)
+        h.addCols(n, np.asarray(c, dtype=float), np.asarray(lo, dtype=float),
+                  np.asarray(hi, dtype=float), 0, _EMPTY_INT, _EMPTY_INT, _EMPTY_FLOAT)
+
+    def add_rows(self, A: np.ndarray, b: np.ndarray) -> None:
+        """Append the rows ``A x ≤ b`` (``A`` ``(k, n)``)."""
+        A = np.ascontiguousarray(A, dtype=float)
+        k = A.shape[0]
+        if k:
+            self._h.addRows(k, np.full(k, -np.inf), np.asarray(b, dtype=float), k * self.n,
+                            np.arange(0, k * self.n, self.n, dtype=np.int32),
+                            np.tile(np.arange(self.n, dtype=np.int32), k), A.ravel())
+
+    def solve(self) -> LPResult:
+        """Run from the current basis."""
+        h = self._h
+        h.run()
+        status = _local.status.get(h.getModelStatus(), "error")
+        if status not in ("optimal", "infeasible", "unbounded"):
+            status = "error"
+        x = np.array(h.getSolution().col_value) if status == "optimal" else \
+            np.full(self.n, np.nan)
+        return LPResult(status, x, float(h.getInfo().objective_function_value)
+                        if status == "optimal" else np.nan)  # type: ignore[arg-type]
