@@ -1,0 +1,85 @@
+"""Feasible sets of coupled dynamics on the inner pre-image route (a chain of masses, the
+scaling family of ``scripts/bench.py``): the route is taken, ``x0`` is inside, rollouts of the
+sets' own one-step controller never violate the task, and closed-loop runs satisfy it under
+uniform and vertex disturbances (DESIGN.md §3.1, §6)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.signal import cont2discrete
+from test_feasible_sets import _rollout_check, _sample_in
+
+from stmpc.control.closed_loop import RunOptions, SelfTriggeredController
+from stmpc.io.scenario_file import scenario_from_dict
+from stmpc.reach.feasible_sets import compute_feasible_sets, uses_inner_preimage
+
+
+def _chain(d: int, horizon: int):
+    """``d`` masses joined by springs and dampers (one force each, ZOH with dt = 0.5), one F on
+    every position and one G, as the ``coupled`` family of the scaling bench."""
+    n = 2 * d
+    K = 2 * np.eye(d) - np.eye(d, k=1) - np.eye(d, k=-1)
+    K[-1, -1] = 1.0
+    Ac = np.zeros((n, n))
+    Ac[0::2, 1::2] = np.eye(d)
+    Ac[1::2, 0::2] = -0.25 * K
+    Ac[1::2, 1::2] = -0.1 * K
+    Bc = np.zeros((n, d))
+    Bc[1::2, :] = np.eye(d)
+    A, B, *_ = cont2discrete((Ac, Bc, np.eye(n), np.zeros((n, d))), 0.5)
+    pos = [f"p{i + 1}" for i in range(d)]
+    names = [f"{k}{i + 1}" for i in range(d) for k in ("p", "v")]
+    box = lambda lo, hi: " & ".join(f"{p} in [{lo},{hi}]" for p in pos)  # noqa: E731
+    return scenario_from_dict({
+        "name": f"chain-{n}",
+        "system": {"states": names, "inputs": [f"u{i + 1}" for i in range(d)],
+                   "A": A.tolist(), "B": B.tolist(), "x0": [0.0] * n},
+        "sets": {"X": {"lower": [-2.0 if s[0] == "p" else -3.0 for s in names],
+                       "upper": [12.0 if s[0] == "p" else 3.0 for s in names]},
+                 "U": {"lower": [-1.5] * d, "upper": [1.5] * d},
+                 "W": {"lower": [-0.02] * n, "upper": [0.02] * n}},
+        "task": {"horizon": horizon, "cost": "quadratic",
+                 "spec": f"F[0,{horizon * 2 // 3}] ({box(2, 4)}) & G[0,{horizon}] ({box(-1, 11)})"},
+        "controller": {"K": 0.05, "T_max": 5},
+    })
+
+
+@pytest.fixture(scope="module")
+def chain4():
+    scenario = _chain(2, 12)
+    return scenario, compute_feasible_sets(scenario)
+
+
+def test_coupled_chain_takes_the_inner_route_and_keeps_x0(chain4):
+    scenario, sets = chain4
+    assert uses_inner_preimage(scenario.system, scenario.U)
+    assert sets.stats["inner_route"] == 1.0
+    top = max(scenario.normal_form.remaining_sets(0), key=len)
+    assert sets.contains(0, top, scenario.x0)
+
+
+@pytest.mark.parametrize("model", ["uniform", "vertex"])
+def test_coupled_inner_sets_are_safe_by_rollouts(chain4, model):
+    scenario, sets = chain4
+    rng = np.random.default_rng(31)
+    form = scenario.normal_form
+    checked = 0
+    for t0 in (0, 4, 8):
+        for indices in form.remaining_sets(t0):
+            members = sets.get(t0, indices)
+            if members:
+                checked += 1
+                _rollout_check(scenario, sets, t0, indices, _sample_in(members, 4, rng), model,
+                               rng)
+    assert checked >= 3
+
+
+@pytest.mark.slow  # ~15 s a run: the trigger procedure in 4-D coupled dynamics
+@pytest.mark.parametrize("model", ["uniform", "vertex"])
+def test_coupled_closed_loop_runs_satisfy_the_task(chain4, model):
+    scenario, sets = chain4
+    controller = SelfTriggeredController(scenario, feasible_sets=sets)
+    for seed in range(3):
+        run = controller.run(RunOptions(model, seed))
+        assert run.satisfied and run.robustness >= 0.0, (model, seed)
