@@ -45,7 +45,9 @@ Sections (``--section``):
   closed-loop runs. Per family: medians, the ratio to the smallest instance and a fitted growth
   rate (a factor per unit of the parameter from a least-squares fit of ``log t``; for the
   horizon the exponent of ``t ∝ T^p``). ``--max-n``, ``--max-N``, ``--max-T`` and
-  ``--families`` limit the work.
+  ``--families`` limit the work. ``--route exact`` forces the exact pre-images (the row knob
+  still applies) where the default takes the inner pre-image route of coupled dynamics
+  (``stmpc.geometry.inner_preimage``), to compare τ̄ and samples per run.
 
 Example::
 
@@ -517,8 +519,9 @@ def scaling_scenario(family: str, value: int) -> dict:
     raise ValueError(f"unknown family {family!r}")
 
 
-def scaling_instance(family: str, value: int, runs: int) -> dict:
-    """Feasible sets (cold), trigger procedure and whole runs of one instance (in seconds)."""
+def scaling_instance(family: str, value: int, runs: int, route: str = "auto") -> dict:
+    """Feasible sets (cold), trigger procedure and whole runs of one instance (in seconds);
+    ``route``: ``"auto"`` (the library's choice) or ``"exact"`` (no inner pre-image route)."""
     import time
 
     from stmpc.control.closed_loop import RunOptions, SelfTriggeredController
@@ -527,9 +530,9 @@ def scaling_instance(family: str, value: int, runs: int) -> dict:
 
     scenario = scenario_from_dict(scaling_scenario(family, value), f"<{family} {value}>")
     start = time.perf_counter()
-    sets = compute_feasible_sets(scenario)
+    sets = compute_feasible_sets(scenario, inner_route=False if route == "exact" else None)
     out = {"sets": time.perf_counter() - start, "polytopes": sets.n_polytopes,
-           "reduced": sets.stats.get("reduced", 0.0)}
+           "reduced": sets.stats.get("reduced", 0.0), "inner": sets.stats.get("inner_route", 0.0)}
     if runs <= 0:
         return out
     import json
@@ -541,18 +544,20 @@ def scaling_instance(family: str, value: int, runs: int) -> dict:
     out.update(trigger=float(np.median(trigger)) if trigger else float("nan"),
                run=float(np.median([r.wall_time for r in results])),
                tau=float(np.mean([r.mean_interval for r in results])),
+               samples=float(np.mean([r.samples for r in results])),
                sat=float(np.mean([r.satisfied for r in results])))
     return out
 
 
-def _run_child(family: str, value: int, runs: int, timeout: float) -> dict:
+def _run_child(family: str, value: int, runs: int, timeout: float, route: str = "auto"
+               ) -> dict:
     """:func:`scaling_instance` in a child process; ``{"error": ...}`` when it fails or is
     stopped after ``timeout`` s."""
     import json
     import subprocess
 
     cmd = [sys.executable, str(Path(__file__).resolve()), "--scaling-instance",
-           f"{family}:{value}", "--runs", str(runs)]
+           f"{family}:{value}", "--runs", str(runs), "--route", route]
     env = dict(os.environ)
     env["PYTHONPATH"] = str(ROOT / "python") + os.pathsep + env.get("PYTHONPATH", "")
     try:
@@ -585,15 +590,17 @@ def bench_scaling(args: argparse.Namespace) -> int:
     limits = {"n": args.max_n, "N": args.max_N, "T": args.max_T}
     print(f"Scaling; machine: {os.cpu_count()} cores; {args.runs} closed-loop runs per "
           f"instance; instances stopped after {args.instance_timeout:g} s")
-    print("sets: feasible sets cold (s); trigger: trigger-time procedure, median over every "
+    print("sets: feasible sets cold (s); tau: mean interval; smp: samples per run; "
+          "trigger: trigger-time procedure, median over every "
           "trigger (ms); run: whole run, median (ms)\n")
     for family in args.families:
         param, values = FAMILIES[family]
         values = [v for v in values if v <= limits[param]]
-        rows = [(v, _run_child(family, v, args.runs, args.instance_timeout)) for v in values]
+        rows = [(v, _run_child(family, v, args.runs, args.instance_timeout, args.route))
+                for v in values]
         print(f"family {family} ({param})")
         header = (f"{param:>4} {'sets s':>9} {'/first':>7} {'polys':>6} {'trigger ms':>11} "
-                  f"{'/first':>7} {'run ms':>9} {'/first':>7} {'tau':>5} {'sat':>5}")
+                  f"{'/first':>7} {'run ms':>9} {'/first':>7} {'tau':>5} {'smp':>5} {'sat':>5}")
         print(header)
         print("-" * len(header))
         first: dict[str, float] = {}
@@ -609,9 +616,11 @@ def bench_scaling(args: argparse.Namespace) -> int:
             note = r.get("note", "")
             if r.get("reduced"):
                 note = f"{int(r['reduced'])} pre-images reduced (inner) {note}"
+            if r.get("inner"):
+                note = f"inner pre-images {note}"
             print(f"{v:>4} {cells[0]} {r['polytopes']:>6d} {cells[1]} {cells[2]} "
-                  f"{r.get('tau', float('nan')):>5.2f} {r.get('sat', float('nan')):>5.2f}  "
-                  f"{note}")
+                  f"{r.get('tau', float('nan')):>5.2f} {r.get('samples', float('nan')):>5.1f} "
+                  f"{r.get('sat', float('nan')):>5.2f}  {note}")
         ok = [(v, r) for v, r in rows if "error" not in r]
         xs = [float(v) for v, _ in ok]
         growth = [f"{key} {_growth(xs, [r.get(key, np.nan) for _, r in ok], param == 'T')}"
@@ -679,6 +688,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--max-T", type=int, default=160, help="longest horizon")
     parser.add_argument("--instance-timeout", type=float, default=300.0,
                         help="seconds before an instance is stopped (scaling section)")
+    parser.add_argument("--route", choices=("auto", "exact"), default="auto",
+                        help="pre-image route of the feasible sets (scaling section)")
     parser.add_argument("--scaling-instance", help=argparse.SUPPRESS)
     return parser
 
@@ -690,7 +701,7 @@ def main(argv: list[str] | None = None) -> int:
         import json
 
         family, value = args.scaling_instance.split(":")
-        print(json.dumps(scaling_instance(family, int(value), args.runs)))
+        print(json.dumps(scaling_instance(family, int(value), args.runs, args.route)))
         return 0
     if args.quick:
         args.repeats = min(args.repeats, 3)

@@ -1,4 +1,4 @@
-"""A sound *inner* robust pre-image by one LP, without vertex enumeration (DESIGN.md §3.1).
+"""A sound *inner* robust pre-image by LPs, without vertex enumeration (DESIGN.md §3.1).
 
 ``RPre(S) = {x : ∃u ∈ U, A x + B u ∈ S ⊖ W}`` is the projection onto ``x`` of the lifted
 polytope ``L = {(x, u) : C x + D u ≤ d}`` with ``C = [A_T A; 0]``, ``D = [A_T B; A_U]``,
@@ -6,32 +6,43 @@ polytope ``L = {(x, u) : C x + D u ≤ d}`` with ``C = [A_T A; 0]``, ``D = [A_T 
 the ridges of ``T ⊕ (−B U)`` (or a Fourier–Motzkin/vertex elimination), whose size explodes on
 coupled dynamics in 4+ dimensions (``docs/DESIGN.md`` §5a). This module computes instead
 
-    Q = y + λ Q₀ ⊆ RPre(S),      Q₀ = {z : A_T A z ≤ b_T − A_T B u*}
+    Q = y + M Q₀ ⊆ RPre(S),      Q₀ = {z : A_T A z ≤ b_T − A_T B u*}
 
-— a translate and scaling of the pre-image for the one input ``u*`` (the ``u`` part of the
-Chebyshev centre of ``L``), so ``Q`` has the rows of ``S`` mapped by ``A`` (never more rows
-than ``S``) — with the largest ``λ`` such that an *affine selector* ``u(z) = Γ z + β`` keeps
-``(y + λ z, u(z)) ∈ L`` for every ``z ∈ Q₀``. By Farkas' lemma (Q₀ nonempty and bounded) that
-holds iff some ``Λ ≥ 0`` has
+— an affine image of the pre-image for the one input ``u*`` (the ``u`` part of the Chebyshev
+centre of ``L``), so ``Q = {x : H₀ M⁻¹ (x − y) ≤ h₀}`` has the rows of ``S`` mapped (never more
+rows than ``S``) — with ``(M, y)`` as large as possible such that an *affine selector*
+``u(z) = Γ z + β`` keeps ``(y + M z, u(z)) ∈ L`` for every ``z ∈ Q₀``. By Farkas' lemma (Q₀
+nonempty and bounded) that holds iff some ``Λ ≥ 0`` has
 
-    Λ H₀ = λ C + D Γ,      Λ h₀ ≤ d − C y − D β          (H₀ z ≤ h₀ the rows of Q₀),
+    Λ H₀ = C M + D Γ,      Λ h₀ ≤ d − C y − D β          (H₀ z ≤ h₀ the rows of Q₀),
 
-which is *linear* in ``(Λ, λ, y, Γ, β)`` (the encoding of H-polytope-in-projection containment
+which is *linear* in ``(Λ, M, y, Γ, β)`` (the encoding of H-polytope-in-projection containment
 of Sadraddini & Tedrake, "Linear encodings for polytope containment problems", CDC 2019, with
-the projection's lifting restricted to an affine map): one sparse LP with
-``rows(L) · rows(Q₀)`` multipliers, maximising ``λ``. ``(λ, y, Γ, β) = (1, 0, 0, u*)`` is
+the projection's lifting restricted to an affine map). ``(M, y, Γ, β) = (I, 0, 0, u*)`` is
 feasible, so ``Q ⊇ Q₀`` (never worse than fixing the input).
 
-Soundness (direction **inner**): every ``x ∈ Q`` has ``u = u(z) ∈ U`` with
-``A x + B u ∈ S ⊖ W``, so ``Q ⊆ RPre(S)``. The LP's solution is not trusted: ``Λ`` is clipped
-to ``≥ 0``, the equality residual ``R = Λ H₀ − λ C − D Γ`` is bounded on the bounding box of
-``Q₀`` (``|R z| ≤ |R| |z|``) and the inequality ``Λ h₀ + |R| ρ ≤ d − C y − D β`` is checked in
-floating point; if it fails, ``Q₀`` itself (exact for ``u*``) is returned. The affine selector
-is what makes the set smaller than the exact pre-image (a piecewise selector would be exact);
-``λ`` and the selector are reported.
+Two solvers of that LP (:data:`METHOD`): ``"farkas"`` — one sparse LP with all
+``rows(L) · rows(Q₀)`` multipliers (:func:`_largest_scale`); ``"cuts"`` (default) — cutting
+planes (:func:`_largest_scale_by_cuts`): a master LP over ``(M, y, Γ, β)`` only, the
+containment asked at finitely many points of ``Q₀``, each round adding for every violated row
+the maximiser over ``Q₀`` of its current direction; at the end the separation LPs' duals are
+the multipliers ``Λ``. The objective is ``Σ log M_kk`` by tangents (the log-volume for a
+diagonal or triangular ``M``; for a full ``M`` a proxy that rewards growth along the axes).
 
-Measured against the exact route (``ops.preimage_robust`` + the row knob of
-:mod:`stmpc.geometry.approx`) in ``docs/DESIGN.md`` §5a.
+Soundness (direction **inner**): every ``x ∈ Q`` has ``u = u(z) ∈ U`` with
+``A x + B u ∈ S ⊖ W``, so ``Q ⊆ RPre(S)``. The LPs' solution is not trusted: ``Λ`` is clipped
+to ``≥ 0``, the equality residual ``R = Λ H₀ − C M − D Γ`` is bounded on the bounding box of
+``Q₀`` (``|R z| ≤ |R| |z|``) and ``Λ h₀ + |R| ρ ≤ d − C y − D β`` is checked in floating
+point (the LPs keep a relative margin :data:`MARGIN` so that it passes); if it fails, ``Q₀``
+itself (exact for ``u*``) is returned. The affine selector is what makes the set smaller than
+the exact pre-image (a piecewise selector would be exact).
+
+Measured (coupled chain, ``n = 4``, ten backward steps from the target box, signed depth of
+``x0 = 0`` in the last set; ``docs/DESIGN.md`` §5a): ``M`` diagonal stagnates at −2.3 (the
+sets stop growing toward ``x0``), lower-triangular reaches +0.40, full +0.65 (chosen); the
+exact route with the row knob (60) peaks at +0.12. One LP (``n = 8``, 63 × 55 rows): Farkas
+0.6 s, cuts 1.2 s for a diagonal map; only the cutting-plane master stays small for a full map
+(``n² + n + mn + m`` variables against ``rows² + n²`` for Farkas).
 """
 
 from __future__ import annotations

@@ -325,6 +325,7 @@ class IncrementalLP:
         h.setOptionValue("output_flag", False)
         h.setOptionValue("log_to_console", False)
         h.setOptionValue("threads", 1)
+        h.setOptionValue("presolve", "off")  # presolve would discard the basis each run
         self.n = n = len(c)
         h.addCols(n, np.asarray(c, dtype=float), np.asarray(lo, dtype=float),
                   np.asarray(hi, dtype=float), 0, _EMPTY_INT, _EMPTY_INT, _EMPTY_FLOAT)
