@@ -55,6 +55,7 @@ from scipy import sparse
 from stmpc.geometry import ops
 from stmpc.geometry.lp import (
     IncrementalLP,
+    maximize_many,
     maximize_many_with_duals,
     solve_lp,
     solve_sparse_lp,
@@ -362,15 +363,13 @@ def _certified(H0, h0, C, D, d, Mmap, y, G, beta, Lam, template: HPolytope) -> b
 
 
 def _box(P: HPolytope) -> tuple[np.ndarray, np.ndarray]:
-    """Bounding box of ``P`` by ``2n`` LPs (``±inf`` where an LP fails: not certified)."""
+    """Bounding box of ``P`` by ``2n`` warm-started LPs, padded by a relative 1e-6 (LP optima
+    are rounded); ``±inf`` where an LP fails (then nothing is certified)."""
     n = P.dim
-    lower, upper = np.empty(n), np.empty(n)
-    for k in range(n):
-        e = np.zeros(n)
-        e[k] = 1.0
-        hi = solve_lp(-e, P.A, P.b)
-        lo = solve_lp(e, P.A, P.b)
-        upper[k] = -hi.value if hi.ok else np.inf
-        lower[k] = lo.value if lo.ok else -np.inf
-    pad = 1e-6 * (1.0 + np.maximum(np.abs(lower), np.abs(upper)))  # LP optima are rounded
+    eye = np.eye(n)
+    values, statuses = maximize_many(P.A, P.b, np.vstack([eye, -eye]))
+    bad = np.array([st != "optimal" for st in statuses])
+    values[bad] = np.inf
+    upper, lower = values[:n], -values[n:]
+    pad = 1e-6 * (1.0 + np.maximum(np.abs(lower), np.abs(upper)))
     return lower - pad, upper + pad
