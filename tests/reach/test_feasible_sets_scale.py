@@ -38,7 +38,7 @@ def chain():
 
 @pytest.fixture(scope="module")
 def chain_sets(chain):
-    sets = compute_feasible_sets(chain, max_rows=16)
+    sets = compute_feasible_sets(chain, max_rows=16, inner_route=False)
     assert sets.stats["reduced"] > 0  # the inner reduction is exercised
     return sets
 
@@ -58,13 +58,48 @@ def test_reduced_coupled_sets_are_inner(chain, chain_sets, model):
     assert checked >= 3
 
 
-def test_reduced_sets_lie_inside_the_exact_ones_where_both_are_cheap(chain):
-    exact = compute_feasible_sets(_mass_chain(4), max_rows=0)
-    reduced = compute_feasible_sets(_mass_chain(4), max_rows=10)
+@pytest.fixture(scope="module")
+def short_exact():
+    return compute_feasible_sets(_mass_chain(4), max_rows=0, inner_route=False)
+
+
+def test_reduced_sets_lie_inside_the_exact_ones_where_both_are_cheap(short_exact):
+    reduced = compute_feasible_sets(_mass_chain(4), max_rows=10, inner_route=False)
     rng = np.random.default_rng(2)
     for key, members in reduced.members.items():
         for x in _sample_in(list(members), 30, rng):
-            assert exact.contains(*key, x, margin=-1e-7)  # outward by rounding only
+            assert short_exact.contains(*key, x, margin=-1e-7)  # outward by rounding only
+
+
+def test_inner_route_sets_lie_inside_the_exact_ones(short_exact):
+    inner = compute_feasible_sets(_mass_chain(4))
+    assert inner.stats["inner_route"] == 1.0
+    rng = np.random.default_rng(3)
+    checked = 0
+    for key, members in inner.members.items():
+        assert short_exact.get(*key), key  # nothing where the exact set is empty
+        for x in _sample_in(list(members), 30, rng):
+            assert short_exact.contains(*key, x, margin=-1e-7)
+            checked += 1
+    assert checked >= 100
+
+
+def test_the_set_check_catches_an_outer_set(short_exact):
+    """Members enlarged by 5% about their Chebyshev centres are not inside the exact sets:
+    the check above can fail."""
+    from stmpc.geometry import ops
+    from stmpc.geometry.polytope import HPolytope
+
+    rng = np.random.default_rng(4)
+    outside = 0
+    for key, members in short_exact.members.items():
+        grown = []
+        for p in members:
+            c, _ = ops.chebyshev_ball(p)
+            grown.append(HPolytope(p.A, p.b + 0.05 * (p.b - p.A @ c)))
+        for x in _sample_in(grown, 30, rng):
+            outside += not short_exact.contains(*key, x, margin=-1e-7)
+    assert outside > 0
 
 
 @pytest.mark.parametrize("model", ["uniform", "vertex"])
