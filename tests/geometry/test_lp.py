@@ -6,7 +6,13 @@ import numpy as np
 import pytest
 from scipy.optimize import linprog
 
-from stmpc.geometry.lp import maximize_many, solve_lp
+from stmpc.geometry.lp import (
+    IncrementalLP,
+    maximize_many,
+    maximize_many_with_duals,
+    solve_lp,
+    solve_sparse_lp,
+)
 
 
 def test_box_minimum_is_the_lower_corner():
@@ -124,3 +130,41 @@ def test_solver_object_keeps_nothing_between_calls():
     solve_lp([-1.0, -1.0], [[1, 1]], [4.0])
     again = solve_lp([1.0], [[-1.0]], [1.0])
     assert first.value == again.value == pytest.approx(-1.0)
+
+
+def test_maximize_many_stops_at_the_first_exceeded_threshold():
+    A = np.vstack([np.eye(3), -np.eye(3)])
+    b = np.ones(6)
+    D = np.vstack([np.eye(3), [[1.0, 1.0, 1.0]]])
+    values, statuses = maximize_many(A, b, D, stop_above=np.array([2.0, 0.5, 2.0, 9.0]))
+    assert statuses[:2] == ("optimal", "optimal") and statuses[2:] == ("skipped", "skipped")
+    assert values[0] == pytest.approx(1.0) and values[1] == pytest.approx(1.0)
+
+
+def test_maximize_many_with_duals_gives_farkas_certificates():
+    rng = np.random.default_rng(0)
+    A = rng.normal(size=(12, 3))
+    b = np.ones(12) + np.abs(A).sum(axis=1) * 0.1
+    D = rng.normal(size=(5, 3))
+    values, X, duals, ok = maximize_many_with_duals(A, b, D)
+    assert ok
+    assert np.all(duals >= 0.0)
+    assert np.allclose(duals @ A, D, atol=1e-7)  # λ A = d
+    assert np.allclose(duals @ b, values, atol=1e-7)  # strong duality: λ b = max d·x
+    assert np.all(X @ A.T <= b + 1e-7)
+
+
+def test_incremental_lp_matches_a_fresh_solve_after_rows_are_added():
+    c = np.array([-1.0, -2.0])
+    model = IncrementalLP(c, np.zeros(2), np.full(2, 10.0))
+    model.add_rows(np.array([[1.0, 1.0]]), np.array([4.0]))
+    first = model.solve()
+    model.add_rows(np.array([[0.0, 1.0]]), np.array([1.0]))
+    second = model.solve()
+    fresh = solve_lp(c, np.array([[1.0, 1.0], [0.0, 1.0]]), np.array([4.0, 1.0]),
+                     bounds=(0.0, 10.0))
+    assert first.ok and first.value == pytest.approx(-8.0)
+    assert second.ok and second.value == pytest.approx(fresh.value)
+    sparse = solve_sparse_lp(c, np.array([[1.0, 1.0], [0.0, 1.0]]), np.full(2, -np.inf),
+                             np.array([4.0, 1.0]), np.zeros(2), np.full(2, 10.0))
+    assert sparse.ok and sparse.value == pytest.approx(fresh.value)
