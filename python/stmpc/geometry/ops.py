@@ -276,7 +276,9 @@ def is_subset(inner: HPolytope, outer: HPolytope, tol: float = TOL) -> bool:
 
     Exact. The empty set is a subset of everything. With vertices of ``inner`` (cached, or
     enumerated in dimension ≤ 3) it is one matrix product; otherwise one LP per row of
-    ``outer``. On :class:`SolverError` a safety check must read "not a subset".
+    ``outer``, stopping at the first row an optimum exceeds (a witness: "not a subset", even if
+    a later LP would have failed). On :class:`SolverError` a safety check must read "not a
+    subset".
     """
     Ao, bo, outer_empty = unit_rows(outer, tol)
     V = inner.vertices
