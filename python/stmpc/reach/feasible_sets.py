@@ -24,6 +24,15 @@ by the largest homothet of a greedy template inside it
 (:func:`stmpc.geometry.approx.inner_reduce`), and at most ``MAX_MEMBERS`` members are kept per
 ``(t, I)`` (the largest by bounding-box volume, :func:`keep_largest`). Neither acts on the drone
 or the planar scenario; ``stats`` reports how often they acted and the smallest shrink factor.
+
+Pre-image route (:func:`uses_inner_preimage`): dynamics whose coupled blocks have at most
+:data:`EXACT_PREIMAGE_DIM` states get the exact ``RPre``
+(:func:`stmpc.geometry.ops.preimage_robust`); larger coupled blocks (a chain of masses) an
+*inner* one without vertex enumeration (:func:`stmpc.geometry.inner_preimage.preimage_inner`:
+an affine image of the fixed-input pre-image, certified by LPs), so the statement above still
+holds; ``stats["inner_route"]`` says which, ``stats["uncertified"]`` how often the certificate
+failed and the fixed-input set was used. A member shared by several ``(t, I)`` (the monotone
+closure) is pre-imaged once.
 """
 
 from __future__ import annotations
