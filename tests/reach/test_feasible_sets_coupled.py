@@ -83,3 +83,14 @@ def test_coupled_closed_loop_runs_satisfy_the_task(chain4, model):
     for seed in range(3):
         run = controller.run(RunOptions(model, seed))
         assert run.satisfied and run.robustness >= 0.0, (model, seed)
+
+
+@pytest.mark.parametrize("name", ["drone", "planar", "double_integrator_3d"])
+def test_the_shipped_scenarios_stay_on_the_exact_route(name):
+    from pathlib import Path
+
+    from stmpc.io.scenario_file import load_scenario
+
+    path = Path(__file__).resolve().parents[2] / "scenarios" / f"{name}.toml"
+    scenario = load_scenario(path)
+    assert not uses_inner_preimage(scenario.system, scenario.U)
