@@ -338,3 +338,37 @@ def test_a_table_left_without_its_header_stamp_is_taken_as_ours(tmp_path):
     db = sqlite3.connect(path)
     assert db.execute("PRAGMA application_id").fetchone()[0] == results_db.APPLICATION_ID
     db.close()
+
+
+class _WriterCommitsMidCheck:
+    """A reader's connection on which another process's writer creates the schema between
+    the first and the second statement of the schema check (a sweep starting while
+    ``stmpc export`` or a progress poll reads)."""
+
+    def __init__(self, db: sqlite3.Connection, path: Path):
+        self._db, self._path, self._statements = db, path, 0
+
+    @property
+    def in_transaction(self) -> bool:
+        return self._db.in_transaction
+
+    def execute(self, sql: str, *args):
+        self._statements += 1
+        if self._statements == 3:  # after BEGIN and the first header read
+            writer = ResultsStore(self._path).open()
+            writer.close()
+        return self._db.execute(sql, *args)
+
+
+def test_the_schema_check_reads_one_snapshot_while_a_writer_creates_the_file(tmp_path):
+    path = tmp_path / "runs.sqlite"
+    empty = sqlite3.connect(path)
+    empty.execute("PRAGMA journal_mode=WAL")  # as the writer leaves it
+    empty.close()
+    reader = sqlite3.connect(path, isolation_level=None)
+    try:
+        # the snapshot before the writer's commit: no schema yet (not "another application")
+        assert ResultsStore(path)._check_schema(_WriterCommitsMidCheck(reader, path)) is False
+        assert ResultsStore(path)._check_schema(reader) is True  # and after it: ours
+    finally:
+        reader.close()

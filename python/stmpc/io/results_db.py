@@ -307,13 +307,21 @@ class ResultsStore:
     def _check_schema(self, db: sqlite3.Connection) -> bool:
         """Whether the database holds the ``runs`` table (``False``: empty, no schema yet);
         :class:`StmpcError` when it is not a results database of this version."""
-        app = db.execute("PRAGMA application_id").fetchone()[0]
-        version = db.execute("PRAGMA user_version").fetchone()[0]
-        tables = [r[0] for r in db.execute("SELECT name FROM sqlite_master WHERE type='table'")]
+        own = not db.in_transaction  # one read transaction: one snapshot of the header and
+        if own:                      # the tables (a writer may commit the schema meanwhile)
+            db.execute("BEGIN")
+        try:
+            app = db.execute("PRAGMA application_id").fetchone()[0]
+            version = db.execute("PRAGMA user_version").fetchone()[0]
+            tables = [r[0] for r in
+                      db.execute("SELECT name FROM sqlite_master WHERE type='table'")]
+            columns = tuple(r[1] for r in db.execute("PRAGMA table_info(runs)"))
+        finally:
+            if own:
+                db.execute("COMMIT")
         if app == 0 and version == 0 and not tables:
             return False
-        if app == 0 and version == 0 and tables == ["runs"] and tuple(
-                r[1] for r in db.execute("PRAGMA table_info(runs)")) == _TABLE_COLUMNS:
+        if app == 0 and version == 0 and tables == ["runs"] and columns == _TABLE_COLUMNS:
             # our table without the header stamp: a writer killed while creating the file
             # (seen in WAL mode); the schema is ours, :meth:`open` stamps it
             return True
@@ -325,7 +333,6 @@ class ResultsStore:
             raise StmpcError(f"{self.path} is a results database of schema version {version}, "
                              f"this version of stmpc reads version {SCHEMA_VERSION}; use "
                              "another results path (or the stmpc that wrote it)")
-        columns = tuple(r[1] for r in db.execute("PRAGMA table_info(runs)"))
         if columns != _TABLE_COLUMNS:
             raise StmpcError(f"{self.path} has a runs table with columns {list(columns)}, "
                              f"expected {list(_TABLE_COLUMNS)}; use another results path")
