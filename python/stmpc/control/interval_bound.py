@@ -184,27 +184,42 @@ def interval_cost_bound(scenario, t: int, x: np.ndarray, indices: frozenset[int]
     base = np.full(A.shape[0], np.inf)
     base[:n_always] = b[:n_always]
 
-    best = [np.inf, None, ()]
+    value, best_u, chosen, nodes = _depth_first(qp, A, b, base, decisions, {})
+    u = None if best_u is None else np.asarray(best_u).reshape(k, m)
+    return IntervalBound(float(value), u, chosen, targets.sequences, nodes)
+
+
+def _depth_first(qp: RowSwitchedQP, A: np.ndarray, b: np.ndarray, base: np.ndarray,
+                 decisions: list, preferred: dict[int, int]
+                 ) -> tuple[float, np.ndarray | None, tuple, int]:
+    """Exact depth-first branch and bound over ``decisions`` (one ``(s, i, options)`` per
+    disjunction, ``options`` the ``(at, rows)`` alternatives switching rows of ``A u ≤ b`` on):
+    the least node QP value over the choices of one option each, the minimiser, the choices
+    ``(s, i, at)`` and the number of QPs. A node is pruned when its QP (a relaxation of every
+    completion) is infeasible or no better than the incumbent. Options are tried in the order
+    of ``preferred`` (the hinted ``at`` per depth first), then by how nearly the parent's
+    minimiser meets them."""
+    best: list = [np.inf, None, ()]
     nodes = [0]
 
-    def search(depth: int, upper: np.ndarray, chosen: tuple, warm) -> None:
+    def search(depth: int, upper_rows: np.ndarray, chosen: tuple, warm) -> None:
         nodes[0] += 1
-        sol = qp.solve(upper.copy(), warm)
+        sol = qp.solve(upper_rows.copy(), warm)
         if sol.status == INFEASIBLE or sol.value >= best[0] - 1e-12:
             return
         if depth == len(decisions):
             best[0], best[1], best[2] = sol.value, sol.u.copy(), chosen
             return
         s, i, options = decisions[depth]
-        # the options the parent's minimiser comes closest to meeting first
-        for at, rows in sorted(options, key=lambda o: -_slack(A, b, o[1], sol.u)):
-            child = upper.copy()
+        hinted = preferred.get(depth)
+        for at, rows in sorted(options, key=lambda o: (o[0] != hinted,
+                                                       -_slack(A, b, o[1], sol.u))):
+            child = upper_rows.copy()
             child[rows] = b[rows]
             search(depth + 1, child, chosen + ((s, i, at),), sol.active)
 
     search(0, base, (), None)
-    u = None if best[1] is None else np.asarray(best[1]).reshape(k, m)
-    return IntervalBound(float(best[0]), u, tuple(best[2]), targets.sequences, nodes[0])
+    return best[0], best[1], tuple(best[2]), nodes[0]
 
 
 def _slack(A: np.ndarray, b: np.ndarray, rows: np.ndarray, u: np.ndarray) -> float:
@@ -372,29 +387,9 @@ def schedule_cost_bound(scenario, x0: np.ndarray, indices: frozenset[int],
     base[on] = b[on]
     free_max = 0.5 * _FREE_WEIGHT * float(
         np.sum(np.maximum(lower[nu:] ** 2, upper[nu:] ** 2)))
-    best = [np.inf, None, ()]
-    nodes = [0]
     preferred = {depth: at for depth, (_, _, at) in enumerate(hint)}
-
-    def search(depth: int, upper_rows: np.ndarray, chosen: tuple, warm) -> None:
-        nodes[0] += 1
-        sol = qp.solve(upper_rows.copy(), warm)
-        if sol.status == INFEASIBLE or sol.value >= best[0] - 1e-12:
-            return
-        if depth == len(decisions):
-            best[0], best[1], best[2] = sol.value, sol.u.copy(), chosen
-            return
-        s, i, options = decisions[depth]
-        hinted = preferred.get(depth)
-        for at, rows in sorted(options, key=lambda o: (o[0] != hinted,
-                                                       -_slack(A, b, o[1], sol.u))):
-            child = upper_rows.copy()
-            child[rows] = b[rows]
-            search(depth + 1, child, chosen + (decisions[depth][:2] + (at,),), sol.active)
-
-    search(0, base, (), None)
-    if best[1] is None:
-        return IntervalBound(np.inf, None, (), tuple(seqs), nodes[0])
-    u = np.asarray(best[1])[:nu].reshape(N, m)
-    return IntervalBound(max(0.0, float(best[0]) - free_max), u, tuple(best[2]), tuple(seqs),
-                         nodes[0])
+    value, best_u, chosen, nodes = _depth_first(qp, A, b, base, decisions, preferred)
+    if best_u is None:
+        return IntervalBound(np.inf, None, (), tuple(seqs), nodes)
+    u = np.asarray(best_u)[:nu].reshape(N, m)
+    return IntervalBound(max(0.0, float(value) - free_max), u, chosen, tuple(seqs), nodes)
