@@ -28,32 +28,36 @@ from stmpc.planning.daqp_adapter import INFEASIBLE, QPSolution, RowSwitchedQP
 def components(H: np.ndarray | None, A: np.ndarray) -> list[np.ndarray]:
     """The variable groups of the module docstring, each a sorted index array; ``H`` ``(d, d)``
     (``None``: a separable objective), ``A`` ``(R, d)``. One group holds every variable when
-    nothing separates."""
+    nothing separates.
+
+    The connected components of the graph on the variables with an edge where ``H`` has an
+    entry or a row of ``A`` holds both (``S = (A ≠ 0)ᵀ(A ≠ 0)``), grown by boolean matrix
+    steps (it runs at every new instance of the rows, so no Python loop over rows). A row
+    holding every variable (a state row of coupled dynamics) answers at once.
+    """
     d = A.shape[1]
-    parent = np.arange(d)
-
-    def find(i: int) -> int:
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-
-    def join(idx: np.ndarray) -> None:
-        if idx.shape[0] < 2:
-            return
-        roots = {find(int(i)) for i in idx}
-        if len(roots) > 1:
-            r0 = min(roots)
-            for r in roots:
-                parent[r] = r0
-
-    for i in range(d if H is not None else 0):
-        join(np.flatnonzero(H[i]))
-    # rows with the same support join the same variables: join each distinct support once
-    for pattern in np.unique(A != 0.0, axis=0):
-        join(np.flatnonzero(pattern))
-    roots = np.array([find(i) for i in range(d)])
-    return [np.flatnonzero(roots == r) for r in np.unique(roots)]
+    support = A != 0.0
+    if d <= 1 or (support.shape[0] and bool(support.all(axis=1).any())):
+        return [np.arange(d)]
+    as_float = support.astype(np.float32)
+    linked = (as_float.T @ as_float) > 0
+    if H is not None:
+        linked |= np.asarray(H) != 0.0
+    np.fill_diagonal(linked, True)
+    labels = np.full(d, -1)
+    groups = []
+    for v in range(d):
+        if labels[v] >= 0:
+            continue
+        reach = linked[v].copy()
+        while True:
+            grown = linked[reach].any(axis=0)
+            if np.array_equal(grown, reach):
+                break
+            reach = grown
+        labels[reach] = len(groups)
+        groups.append(np.flatnonzero(reach))
+    return groups
 
 
 class BlockQP:
