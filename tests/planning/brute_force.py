@@ -82,6 +82,25 @@ class Oracle:
     max_margin: float
 
 
+def draw_instance(rng: np.random.Generator, make_scenario, max_combinations: int,
+                  feasible: bool = True):
+    """``(scenario, t, I, K, oracle)``: scenarios from ``make_scenario(rng)`` with a random
+    ``t ∈ {0, 1}``, the sub-tasks pending at ``t`` and ``K ∈ {0, 0.05, 0.2}``, redrawn while the
+    brute force would try more than ``max_combinations`` witness choices (or, with
+    ``feasible``, while it finds no solution); ``oracle`` is the brute force's answer."""
+    while True:
+        sc = make_scenario(rng)
+        t = int(rng.integers(0, 2))
+        form = sc.normal_form
+        indices = form.all_indices - form.before(t)
+        K = float(rng.choice([0.0, 0.05, 0.2]))
+        if n_combinations(sc, t, indices) > max_combinations:
+            continue
+        oracle = brute_force(sc, t, sc.x0, indices, K, with_margin=False)
+        if np.isfinite(oracle.cost) or not feasible:
+            return sc, t, indices, K, oracle
+
+
 def _affine_rollout(scenario: Scenario, x: np.ndarray, N: int) -> tuple[np.ndarray, np.ndarray]:
     """``x_{t+k} = x0[k] + M[k] u`` (k = 0..N) via ``simulate`` on basis inputs."""
     sys = scenario.system

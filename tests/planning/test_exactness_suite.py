@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from brute_force import brute_force, n_combinations
+from brute_force import draw_instance, n_combinations
 from plan_checks import assert_plan_invariants, rel_close
 from random_problems import random_scenario
 
@@ -20,19 +20,12 @@ MAX_COMBINATIONS = 1500
 def draw_large(seed: int, feasible: bool = True):
     """A random problem with 2–6 sub-tasks (quadratic or L1 cost), ``(t, I, K)`` and the
     brute force's answer; with ``feasible`` only problems that have a solution."""
-    rng = np.random.default_rng(10_000 + seed)
-    while True:
+
+    def make(rng: np.random.Generator):
         cost = L1InputCost() if rng.random() < 0.35 else QuadraticInputCost()
-        sc = random_scenario(rng, max_parts=6, cost=cost)
-        t = int(rng.integers(0, 2))
-        form = sc.normal_form
-        indices = form.all_indices - form.before(t)
-        K = float(rng.choice([0.0, 0.05, 0.2]))
-        if n_combinations(sc, t, indices) > MAX_COMBINATIONS:
-            continue
-        oracle = brute_force(sc, t, sc.x0, indices, K, with_margin=False)
-        if np.isfinite(oracle.cost) or not feasible:
-            return sc, t, indices, K, oracle
+        return random_scenario(rng, max_parts=6, cost=cost)
+
+    return draw_instance(np.random.default_rng(10_000 + seed), make, MAX_COMBINATIONS, feasible)
 
 
 def check(seed: int, feasible: bool = True) -> None:

@@ -9,7 +9,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from brute_force import brute_force, n_combinations
+from brute_force import draw_instance
 from plan_checks import assert_plan_invariants, rel_close
 from random_problems import random_scenario
 
@@ -46,19 +46,12 @@ def random_state_cost(rng: np.random.Generator, n: int, m: int, T: int) -> Quadr
 
 def draw(seed: int):
     """A random feasible problem with a random state cost, ``(t, I, K)`` and the oracle."""
-    rng = np.random.default_rng(50_000 + seed)
-    while True:
+
+    def make(rng: np.random.Generator):
         sc = random_scenario(rng, max_parts=4)
-        sc = replace(sc, cost=random_state_cost(rng, sc.system.n, sc.system.m, sc.horizon))
-        t = int(rng.integers(0, 2))
-        form = sc.normal_form
-        indices = form.all_indices - form.before(t)
-        K = float(rng.choice([0.0, 0.05, 0.2]))
-        if n_combinations(sc, t, indices) > MAX_COMBINATIONS:
-            continue
-        oracle = brute_force(sc, t, sc.x0, indices, K, with_margin=False)
-        if np.isfinite(oracle.cost):
-            return sc, t, indices, K, oracle
+        return replace(sc, cost=random_state_cost(rng, sc.system.n, sc.system.m, sc.horizon))
+
+    return draw_instance(np.random.default_rng(50_000 + seed), make, MAX_COMBINATIONS)
 
 
 def check(seed: int) -> None:
