@@ -506,7 +506,7 @@ def _chain_dict(n: int, coupled: bool, horizon: int = 15) -> dict:
     d = n // 2
     dt = 0.5
     if coupled:
-        from scipy.signal import cont2discrete
+        from stmpc.problem.system import discretise
 
         k_s, c_d = 0.25, 0.1  # spring and damper between neighbours (and to the wall)
         K = np.zeros((d, d))
@@ -520,7 +520,7 @@ def _chain_dict(n: int, coupled: bool, horizon: int = 15) -> dict:
         Ac[1::2, 1::2] = -c_d * K
         Bc = np.zeros((n, d))
         Bc[1::2, :] = np.eye(d)
-        A, B, *_ = cont2discrete((Ac, Bc, np.eye(n), np.zeros((n, d))), dt)
+        A, B = discretise(Ac, Bc, dt)
     else:
         A = np.kron(np.eye(d), [[1.0, dt], [0.0, 1.0]])
         B = np.kron(np.eye(d), [[dt * dt / 2], [dt]])

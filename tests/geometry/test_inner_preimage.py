@@ -5,26 +5,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.signal import cont2discrete
 
+from chain_models import mass_chain
 from stmpc.geometry import inner_preimage, ops
 from stmpc.geometry.lp import solve_lp
 from stmpc.geometry.polytope import HPolytope
-
-
-def _chain(d: int):
-    """``d`` masses joined by springs and dampers, one force each, ZOH with dt = 0.5."""
-    n = 2 * d
-    K = 2 * np.eye(d) - np.eye(d, k=1) - np.eye(d, k=-1)
-    K[-1, -1] = 1.0
-    Ac = np.zeros((n, n))
-    Ac[0::2, 1::2] = np.eye(d)
-    Ac[1::2, 0::2] = -0.25 * K
-    Ac[1::2, 1::2] = -0.1 * K
-    Bc = np.zeros((n, d))
-    Bc[1::2, :] = np.eye(d)
-    A, B, *_ = cont2discrete((Ac, Bc, np.eye(n), np.zeros((n, d))), 0.5)
-    return A, B
 
 
 def _target(n: int, rng) -> HPolytope:
@@ -73,7 +58,7 @@ def _in_lifted(x: np.ndarray, S: HPolytope, A, B, U: HPolytope, W: HPolytope) ->
 @pytest.fixture(scope="module")
 def case():
     rng = np.random.default_rng(5)
-    A, B = _chain(2)
+    A, B = mass_chain(2)
     U = HPolytope.box(-1.5 * np.ones(2), 1.5 * np.ones(2))
     W = HPolytope.box(-0.02 * np.ones(4), 0.02 * np.ones(4))
     S = _target(4, rng)
@@ -116,7 +101,7 @@ def test_the_checks_catch_an_outer_set(case):
 @pytest.mark.parametrize("d", [3, 4])
 def test_inner_preimage_in_six_and_eight_states_has_inputs(d):
     rng = np.random.default_rng(d)
-    A, B = _chain(d)
+    A, B = mass_chain(d)
     n = 2 * d
     U = HPolytope.box(-1.5 * np.ones(d), 1.5 * np.ones(d))
     W = HPolytope.box(-0.02 * np.ones(n), 0.02 * np.ones(n))

@@ -96,28 +96,27 @@ def _rollout_check(scenario, sets, t0, indices, starts, model, rng):
         assert rho >= -1e-7, f"violation from safe state {x} at t={t0}: ρ = {rho}"
 
 
+def _rollouts_from_the_sets(scenario, sets, instants, per_set: int, model, rng) -> int:
+    """:func:`_rollout_check` from ``per_set`` sampled points of every nonempty ``𝔛_t^I``,
+    ``t`` in ``instants``; returns how many sets were checked."""
+    checked = 0
+    for t0 in instants:
+        for indices in scenario.normal_form.remaining_sets(t0):
+            members = sets.get(t0, indices)
+            if members:
+                checked += 1
+                _rollout_check(scenario, sets, t0, indices, _sample_in(members, per_set, rng),
+                               model, rng)
+    return checked
+
+
 @pytest.mark.parametrize("model", ["uniform", "vertex"])
 def test_drone_safe_states_never_lead_to_violation(drone, drone_sets, model):
-    rng = np.random.default_rng(11)
-    form = drone.normal_form
-    for t0 in (0, 4, 9, 14):
-        for indices in form.remaining_sets(t0):
-            members = drone_sets.get(t0, indices)
-            if not members:
-                continue
-            _rollout_check(drone, drone_sets, t0, indices, _sample_in(members, 12, rng), model,
-                           rng)
+    _rollouts_from_the_sets(drone, drone_sets, (0, 4, 9, 14), 12, model,
+                            np.random.default_rng(11))
 
 
 @pytest.mark.parametrize("model", ["uniform", "vertex"])
 def test_planar_safe_states_never_lead_to_violation(planar, planar_sets, model):
-    rng = np.random.default_rng(12)
-    form = planar.normal_form
-    assert planar_sets.contains(0, form.all_indices, planar.x0)
-    for t0 in (0, 7, 12):
-        for indices in form.remaining_sets(t0):
-            members = planar_sets.get(t0, indices)
-            if not members:
-                continue
-            _rollout_check(planar, planar_sets, t0, indices, _sample_in(members, 6, rng), model,
-                           rng)
+    assert planar_sets.contains(0, planar.normal_form.all_indices, planar.x0)
+    _rollouts_from_the_sets(planar, planar_sets, (0, 7, 12), 6, model, np.random.default_rng(12))

@@ -7,9 +7,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from scipy.signal import cont2discrete
-from test_feasible_sets import _rollout_check, _sample_in
+from test_feasible_sets import _rollouts_from_the_sets
 
+from chain_models import mass_chain
 from stmpc.control.closed_loop import RunOptions, SelfTriggeredController
 from stmpc.io.scenario_file import scenario_from_dict
 from stmpc.reach.feasible_sets import compute_feasible_sets, uses_inner_preimage
@@ -19,15 +19,7 @@ def _chain(d: int, horizon: int):
     """``d`` masses joined by springs and dampers (one force each, ZOH with dt = 0.5), one F on
     every position and one G, as the ``coupled`` family of the scaling bench."""
     n = 2 * d
-    K = 2 * np.eye(d) - np.eye(d, k=1) - np.eye(d, k=-1)
-    K[-1, -1] = 1.0
-    Ac = np.zeros((n, n))
-    Ac[0::2, 1::2] = np.eye(d)
-    Ac[1::2, 0::2] = -0.25 * K
-    Ac[1::2, 1::2] = -0.1 * K
-    Bc = np.zeros((n, d))
-    Bc[1::2, :] = np.eye(d)
-    A, B, *_ = cont2discrete((Ac, Bc, np.eye(n), np.zeros((n, d))), 0.5)
+    A, B = mass_chain(d)
     pos = [f"p{i + 1}" for i in range(d)]
     names = [f"{k}{i + 1}" for i in range(d) for k in ("p", "v")]
     box = lambda lo, hi: " & ".join(f"{p} in [{lo},{hi}]" for p in pos)  # noqa: E731
@@ -62,16 +54,8 @@ def test_coupled_chain_takes_the_inner_route_and_keeps_x0(chain4):
 @pytest.mark.parametrize("model", ["uniform", "vertex"])
 def test_coupled_inner_sets_are_safe_by_rollouts(chain4, model):
     scenario, sets = chain4
-    rng = np.random.default_rng(31)
-    form = scenario.normal_form
-    checked = 0
-    for t0 in (0, 4, 8):
-        for indices in form.remaining_sets(t0):
-            members = sets.get(t0, indices)
-            if members:
-                checked += 1
-                _rollout_check(scenario, sets, t0, indices, _sample_in(members, 4, rng), model,
-                               rng)
+    checked = _rollouts_from_the_sets(scenario, sets, (0, 4, 8), 4, model,
+                                      np.random.default_rng(31))
     assert checked >= 3
 
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from scipy.signal import cont2discrete
-from test_feasible_sets import _rollout_check, _sample_in
+from test_feasible_sets import _rollouts_from_the_sets, _sample_in
 
 from stmpc.io.scenario_file import scenario_from_dict
 from stmpc.reach.feasible_sets import compute_feasible_sets
@@ -45,16 +45,8 @@ def chain_sets(chain):
 
 @pytest.mark.parametrize("model", ["uniform", "vertex"])
 def test_reduced_coupled_sets_are_inner(chain, chain_sets, model):
-    rng = np.random.default_rng(21)
-    form = chain.normal_form
-    checked = 0
-    for t0 in (0, 3, 6):
-        for indices in form.remaining_sets(t0):
-            members = chain_sets.get(t0, indices)
-            if members:
-                checked += 1
-                _rollout_check(chain, chain_sets, t0, indices, _sample_in(members, 8, rng),
-                               model, rng)
+    checked = _rollouts_from_the_sets(chain, chain_sets, (0, 3, 6), 8, model,
+                                      np.random.default_rng(21))
     assert checked >= 3
 
 
@@ -106,11 +98,4 @@ def test_the_set_check_catches_an_outer_set(short_exact):
 def test_member_limit_is_inner(planar, model):
     sets = compute_feasible_sets(planar, max_members=2)
     assert max(len(m) for m in sets.members.values()) <= 2
-    rng = np.random.default_rng(22)
-    form = planar.normal_form
-    for t0 in (0, 7):
-        for indices in form.remaining_sets(t0):
-            members = sets.get(t0, indices)
-            if members:
-                _rollout_check(planar, sets, t0, indices, _sample_in(members, 5, rng), model,
-                               rng)
+    _rollouts_from_the_sets(planar, sets, (0, 7), 5, model, np.random.default_rng(22))
