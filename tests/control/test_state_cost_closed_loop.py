@@ -4,7 +4,6 @@ and the reference-tracking example pulls the altitude towards its reference."""
 
 from __future__ import annotations
 
-import importlib.util
 from dataclasses import replace
 from pathlib import Path
 
@@ -87,16 +86,3 @@ def test_a_lost_measurement_with_a_state_cost(drone_tracking):
     run = ctl.run(stmpc.RunOptions(seed=0, drop_measurements=(5,)))
     assert [e.kind for e in run.events] == ["measurement_dropped"]
     assert run.satisfied and run.cost == pytest.approx(realised_J(run), rel=1e-12)
-
-
-def test_reference_tracking_example(tmp_path, monkeypatch, capsys):
-    monkeypatch.setenv("STMPC_CACHE_DIR", str(tmp_path / "cache"))
-    spec = importlib.util.spec_from_file_location("example_reference_tracking",
-                                                  ROOT / "examples" / "reference_tracking.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    assert module.main(["--runs", "2"]) == 0
-    lines = capsys.readouterr().out.splitlines()
-    assert len(lines) == 2 and all("2/2 satisfied" in line for line in lines)
-    final = [float(line.split("final |z_T - r| ")[1].split(",")[0]) for line in lines]
-    assert final[1] < final[0]

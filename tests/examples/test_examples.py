@@ -35,11 +35,7 @@ def test_tutorial_notebook_executes_with_its_figures(tmp_path, monkeypatch):
 def test_dask_sweep_example_matches_the_serial_sweep(tmp_path, monkeypatch, capsys):
     pytest.importorskip("distributed")
     monkeypatch.setenv("STMPC_CACHE_DIR", str(tmp_path / "cache"))
-    spec = importlib.util.spec_from_file_location("example_dask_sweep",
-                                                  ROOT / "examples" / "dask_sweep.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    assert module.main(["--runs", "2"]) == 0
+    assert _example("dask_sweep").main(["--runs", "2"]) == 0
     assert "records identical to the serial sweep: True" in capsys.readouterr().out
 
 
@@ -95,3 +91,12 @@ def test_double_integrator_example_satisfies_every_run(tmp_path, monkeypatch, ca
     assert _example("double_integrator_3d").main(["--runs", "2"]) == 0
     out = capsys.readouterr().out
     assert "self-triggered" in out and "satisfied 100%" in out
+
+
+def test_reference_tracking_example(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("STMPC_CACHE_DIR", str(tmp_path / "cache"))
+    assert _example("reference_tracking").main(["--runs", "2"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert len(lines) == 2 and all("2/2 satisfied" in line for line in lines)
+    final = [float(line.split("final |z_T - r| ")[1].split(",")[0]) for line in lines]
+    assert final[1] < final[0]
