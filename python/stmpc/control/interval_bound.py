@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from stmpc.geometry import ops
+from stmpc.planning.cost_terms import input_hessian
 from stmpc.planning.daqp_adapter import INFEASIBLE, RowSwitchedQP
 from stmpc.planning.planner import planner_for
 from stmpc.problem.cost import QuadraticInputCost
@@ -179,7 +180,7 @@ def interval_cost_bound(scenario, t: int, x: np.ndarray, indices: frozenset[int]
             opts.append((at, np.arange(start, start + G.shape[0])))
             start += G.shape[0]
         decisions.append((s, i, opts))
-    H = 2.0 * np.kron(np.eye(k), cost.weight(m))
+    H = input_hessian(cost, m, k)
     qp = RowSwitchedQP(H, np.zeros(k * m), A, dyn.u_lower[:k * m], dyn.u_upper[:k * m])
     base = np.full(A.shape[0], np.inf)
     base[:n_always] = b[:n_always]
@@ -374,7 +375,7 @@ def schedule_cost_bound(scenario, x0: np.ndarray, indices: frozenset[int],
     A = np.vstack(rows_A)
     b = np.concatenate(rows_b)
     H = _FREE_WEIGHT * np.eye(nz)
-    H[:nu, :nu] = 2.0 * np.kron(np.eye(N), cost.weight(m))
+    H[:nu, :nu] = input_hessian(cost, m, N)
     w_lo, w_hi = ops.bounding_box(W)
     n_cont = nz - nu - nw
     lower = np.concatenate([dyn.u_lower, np.tile(w_lo, nw // n),
