@@ -4,23 +4,59 @@ A piece says "the state is somewhere in ``P`` and the sub-tasks ``I`` are not ye
 ``predict`` is the belief prediction of Def. 3 (every piece mapped through the dynamics and
 split where ``update`` differs); ``refine`` keeps the piece that explains an observation.
 
-Direction: *outer*. Every piece is mapped exactly (``A P ⊕ {B u} ⊕ W``) and every split is
-exact up to shared boundaries, so every state the system can reach lies in some predicted
-piece whose remaining set is the true one. No size knob acts on beliefs (the inner
-approximations of :mod:`stmpc.geometry.approx` are for feasible sets only); an observed piece
-carries the corners of ``W`` (when ``W`` has them cached) so that splitting it needs no LP.
+Direction: *outer*, on both routes (DESIGN.md §3.1, §5a "Beliefs at scale"):
+
+* **exact** (``n ≤ EXACT_BELIEF_DIM = 4``: the drone, the planar scenario, the 3-state guarantee
+  scenarios): every piece is mapped exactly (``A P ⊕ {B u} ⊕ W`` by the backend's ``step``)
+  and every split is exact up to shared boundaries, so every state the system can reach lies
+  in some predicted piece whose remaining set is the true one. An observed piece carries the
+  corners of ``W`` (when ``W`` has them cached) so that splitting it needs no LP.
+* **outer** (``n > 4``): the exact set of a piece, ``M Q ⊕ {c} ⊕ Σ_j A^j W`` (a zonotope from
+  an observed point, ``Q`` the part cut by an update cell), is held lazily by its support
+  function (:class:`stmpc.geometry.lazy_sum.LazySum`: closed form for a box ``W``), and the
+  piece's polytope is the *template* outer approximation ``{x : D x ≤ h(D)}`` on the axes, the
+  rows of ``W`` and both signs of the rows of the update cells of ``(I, t+1)`` — every row a
+  supporting half-space of the true set, so the true set lies inside. Whether a piece lies in
+  an update cell (or beyond one of its facets) is decided exactly from ``h``; a piece cut by a
+  cell continues from ``P̂ ∩ C`` (``P̂`` its template polytope: outer again). Safety
+  (:func:`stmpc.reach.trigger.is_safe`) tests the lazy set against one member exactly and
+  against a union on the template refined by the members' rows. The vertex and facet counts of
+  the exact sets (which explode with ``n``) never appear.
+
+``STMPC_BELIEF_ROUTE`` (``auto`` — the rule above —, ``exact`` or ``outer``) overrides the
+rule, for measurements. No size knob acts on beliefs otherwise (the inner approximations of
+:mod:`stmpc.geometry.approx` are for feasible sets only).
 """
 
 from __future__ import annotations
 
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
+from stmpc.errors import SolverError, StmpcError
+from stmpc.geometry.lazy_sum import Disturbance, LazySum
+from stmpc.geometry.ops import unit_rows
 from stmpc.geometry.polytope import HPolytope
 from stmpc.reach.backend import SetBackend
 from stmpc.reach.task_geometry import TaskGeometry
+
+#: Largest state dimension whose beliefs take the exact route under ``auto``.
+EXACT_BELIEF_DIM = 4
+ROUTES = ("auto", "exact", "outer")
+
+
+def belief_route(n: int) -> str:
+    """``"exact"`` or ``"outer"`` for beliefs in ``Rⁿ``: ``STMPC_BELIEF_ROUTE`` if set to one of
+    them, otherwise (``auto``) ``"outer"`` exactly when ``n > EXACT_BELIEF_DIM``."""
+    route = os.environ.get("STMPC_BELIEF_ROUTE", "auto").strip().lower() or "auto"
+    if route not in ROUTES:
+        raise StmpcError(f"STMPC_BELIEF_ROUTE={route!r}; choose one of {', '.join(ROUTES)}")
+    if route == "auto":
+        return "outer" if n > EXACT_BELIEF_DIM else "exact"
+    return route
 
 
 @dataclass(frozen=True, eq=False)
@@ -28,12 +64,14 @@ class Piece:
     """``(P, I)``: states in ``polytope`` with remaining set ``indices``.
 
     ``point`` is set (and ``polytope`` is the degenerate box around it) when the piece is a
-    single observed state.
+    single observed state. ``lazy`` is set on the outer route: the exact set of the piece held
+    by its support function, ``polytope`` then being its template outer approximation.
     """
 
     polytope: HPolytope
     indices: frozenset[int]
     point: np.ndarray | None = None
+    lazy: LazySum | None = None
 
     @classmethod
     def observed(cls, x: np.ndarray, indices: frozenset[int]) -> Piece:
@@ -56,7 +94,11 @@ def predict(belief: Sequence[Piece], t: int, u: np.ndarray, backend: SetBackend,
     """
     form = geometry.form
     out: list[Piece] = []
+    outer = belief_route(A.shape[0]) == "outer"
     for piece in belief:
+        if piece.lazy is not None or (outer and piece.point is not None):
+            out.extend(_predict_lazy(piece, t, u, backend, geometry, W, B, A))
+            continue
         if piece.point is not None:
             outcome = form.update(piece.indices, piece.point, t)
             centre = A @ piece.point + B @ np.asarray(u, dtype=float).reshape(-1)
@@ -77,6 +119,78 @@ def predict(belief: Sequence[Piece], t: int, u: np.ndarray, backend: SetBackend,
             if part is not None:
                 out.append(Piece(backend.step(part, u), cell.outcome))
     return tuple(out)
+
+
+def template_rows(geometry: TaskGeometry, indices: frozenset[int], t: int, W: HPolytope
+                  ) -> np.ndarray:
+    """The template of a piece ``(·, I)`` at ``t`` on the outer route: the axes ``±e_i``, the
+    unit rows of ``W`` and both signs of the unit rows of the update cells of ``(I, t)``
+    (duplicates removed)."""
+    n = W.dim
+    eye = np.eye(n)
+    rows = [eye, -eye, unit_rows(W)[0]]
+    for cell in geometry.update_cells(indices, t):
+        if cell.polytope.n_constraints:
+            C = unit_rows(cell.polytope)[0]
+            rows += [C, -C]
+    D = np.vstack(rows)
+    _, first = np.unique(np.round(D, 12), axis=0, return_index=True)
+    return D[np.sort(first)]
+
+
+def _lazy_parts(piece: Piece, lazy: LazySum, t: int, backend: SetBackend,
+                geometry: TaskGeometry) -> list[tuple[LazySum, frozenset[int]]]:
+    """The parts ``(L ∩ C, outcome)`` of a lazy piece, outer: a piece inside a cell is kept
+    whole (decided exactly from its support function), a cell beyond whose facet the piece
+    lies is skipped (exact), any other cell gives ``P̂ ∩ C`` (``P̂`` the piece's template
+    polytope) through the backend's ``split``."""
+    cells = geometry.update_cells(piece.indices, t)
+    parts: list[tuple[LazySum, frozenset[int]]] = []
+    undecided = []
+    for cell in cells:
+        C = cell.polytope
+        if C.n_constraints == 0 or lazy.inside(C):
+            # the cells of different outcomes have disjoint interiors: nothing else is reached
+            return [(lazy, cell.outcome)]
+        if any(lazy.beyond(a, b) for a, b in zip(C.A, C.b, strict=True)):
+            continue
+        undecided.append(cell)
+    if not undecided:
+        return parts
+    split = backend.split(piece.polytope, [c.polytope for c in undecided])
+    if all(part is None for part in split):
+        # no interior anywhere (a lower-dimensional W): keep every nonempty intersection
+        split = [None if backend.is_empty(q) else q for q in
+                 (backend.intersection(piece.polytope, c.polytope) for c in undecided)]
+    for part, cell in zip(split, undecided, strict=True):
+        if part is not None:
+            parts.append((LazySum.of_polytope(part), cell.outcome))
+    return parts
+
+
+def _predict_lazy(piece: Piece, t: int, u: np.ndarray, backend: SetBackend,
+                  geometry: TaskGeometry, W: HPolytope, B: np.ndarray, A: np.ndarray
+                  ) -> list[Piece]:
+    """``pred_t^{t+1}`` of one piece on the outer route (module docstring)."""
+    shift = B @ np.asarray(u, dtype=float).reshape(-1)
+    if piece.point is not None:
+        parts = [(LazySum.point(piece.point),
+                  geometry.form.update(piece.indices, piece.point, t))]
+    else:
+        parts = _lazy_parts(piece, piece.lazy, t, backend, geometry)
+    disturbance = Disturbance.of(W)
+    out = []
+    for lazy, outcome in parts:
+        stepped = lazy.step(A, shift, disturbance)
+        try:
+            polytope = stepped.template(template_rows(geometry, outcome, t + 1, W))
+        except SolverError:  # a base LP failed: the backend's step of the outer part
+            whole = piece.point is not None or lazy is piece.lazy
+            source = piece.polytope if whole else lazy.base
+            polytope = backend.step(source, u)
+            stepped = LazySum.of_polytope(polytope)
+        out.append(Piece(polytope, outcome, None, stepped))
+    return out
 
 
 def refine(belief: Sequence[Piece], x: np.ndarray, backend: SetBackend) -> Piece | None:

@@ -24,6 +24,8 @@ import numpy as np
 
 from stmpc.errors import SolverError
 from stmpc.geometry import ops
+from stmpc.geometry.ops import unit_rows
+from stmpc.geometry.polytope import HPolytope
 from stmpc.reach.backend import SetBackend
 from stmpc.reach.belief import Belief, Piece, predict
 from stmpc.reach.feasible_sets import FeasibleSets
@@ -62,11 +64,40 @@ class TriggerContext:
     W: object
 
 
+def lazy_covered(piece: Piece, members: Sequence[HPolytope], backend: SetBackend) -> bool:
+    """Safety of a piece on the outer belief route (:mod:`stmpc.reach.belief`).
+
+    First exactly: the lazy set lies in one member when its support value on every row of the
+    member is within the row's offset (no approximation). Otherwise the backend's cover test
+    on the piece's template polytope refined by the rows of every member (offsets = exact
+    support values: an outer approximation of the piece, tight on every facet it is tested
+    against), which can only answer "covered" when the true piece is. An LP failure reads as
+    "not covered".
+    """
+    lazy = piece.lazy
+    try:
+        if any(lazy.inside(Q) for Q in members):
+            return True
+        rows = [piece.polytope.A] + [unit_rows(Q)[0] for Q in members]
+        D = np.vstack(rows)
+        _, first = np.unique(np.round(D, 12), axis=0, return_index=True)
+        refined = lazy.template(D[np.sort(first)])
+    except SolverError:
+        return False
+    return backend.is_covered(refined, members)
+
+
 def is_safe(belief: Sequence[Piece], t: int, context: TriggerContext) -> bool:
-    """Safety: every piece ``(P, I)`` lies inside ``𝔛_t^I`` (exact cover test)."""
+    """Safety: every piece ``(P, I)`` lies inside ``𝔛_t^I`` (exact cover test; on the outer
+    belief route :func:`lazy_covered`)."""
     for piece in belief:
         members = context.feasible_sets.get(t, piece.indices)
-        if not members or not context.backend.is_covered(piece.polytope, members):
+        if not members:
+            return False
+        if piece.lazy is not None:
+            if not lazy_covered(piece, members, context.backend):
+                return False
+        elif not context.backend.is_covered(piece.polytope, members):
             return False
     return True
 
