@@ -6,22 +6,24 @@ split where ``update`` differs); ``refine`` keeps the piece that explains an obs
 
 Direction: *outer*, on both routes (DESIGN.md §3.1, §5a "Beliefs at scale"):
 
-* **exact** (``n ≤ EXACT_BELIEF_DIM = 4``: the drone, the planar scenario, the 3-state guarantee
-  scenarios): every piece is mapped exactly (``A P ⊕ {B u} ⊕ W`` by the backend's ``step``)
-  and every split is exact up to shared boundaries, so every state the system can reach lies
-  in some predicted piece whose remaining set is the true one. An observed piece carries the
-  corners of ``W`` (when ``W`` has them cached) so that splitting it needs no LP.
-* **outer** (``n > 4``): the exact set of a piece, ``M Q ⊕ {c} ⊕ Σ_j A^j W`` (a zonotope from
-  an observed point, ``Q`` the part cut by an update cell), is held lazily by its support
-  function (:class:`stmpc.geometry.lazy_sum.LazySum`: closed form for a box ``W``), and the
-  piece's polytope is the *template* outer approximation ``{x : D x ≤ h(D)}`` on the axes, the
-  rows of ``W`` and both signs of the rows of the update cells of ``(I, t+1)`` — every row a
+* **exact** (``n ≤ EXACT_BELIEF_DIM = 4`` and no coupled block of more than
+  ``EXACT_BELIEF_BLOCK = 3`` states, :func:`belief_route`: the drone, the planar scenario, the
+  3-state guarantee scenarios): every piece is mapped exactly (``A P ⊕ {B u} ⊕ W`` by the
+  backend's ``step``) and every split is exact up to shared boundaries, so every state the
+  system can reach lies in some predicted piece whose remaining set is the true one. An
+  observed piece carries the corners of ``W`` (when cached) so that splitting it needs no LP.
+* **outer** (otherwise: 6–12 states, a coupled 4-state chain): the exact set of a piece,
+  ``M Q ⊕ {c} ⊕ Σ_j A^j W`` (a zonotope from an observed point, ``Q`` the part cut by an
+  update cell), is held lazily by its support function
+  (:class:`stmpc.geometry.lazy_sum.LazySum`: closed form for a box ``W``), and the piece's
+  polytope is the *template* outer approximation ``{x : D x ≤ h(D)}`` on the axes, the rows
+  of ``W`` and both signs of the rows of the update cells of ``(I, t+1)`` — every row a
   supporting half-space of the true set, so the true set lies inside. Whether a piece lies in
   an update cell (or beyond one of its facets) is decided exactly from ``h``; a piece cut by a
   cell continues from ``P̂ ∩ C`` (``P̂`` its template polytope: outer again). Safety
-  (:func:`stmpc.reach.trigger.is_safe`) tests the lazy set against one member exactly and
-  against a union on the template refined by the members' rows. The vertex and facet counts of
-  the exact sets (which explode with ``n``) never appear.
+  (:func:`stmpc.reach.trigger.lazy_covered`) tests the lazy set against one member exactly
+  and against a union on the template refined by the members' rows. The vertex and facet
+  counts of the exact sets (which explode with ``n``) never appear.
 
 ``STMPC_BELIEF_ROUTE`` (``auto`` — the rule above —, ``exact`` or ``outer``) overrides the
 rule, for measurements. No size knob acts on beliefs otherwise (the inner approximations of
@@ -33,30 +35,54 @@ from __future__ import annotations
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
 from stmpc.errors import SolverError, StmpcError
+from stmpc.geometry import product
 from stmpc.geometry.lazy_sum import Disturbance, LazySum
 from stmpc.geometry.ops import unit_rows
 from stmpc.geometry.polytope import HPolytope
 from stmpc.reach.backend import SetBackend
 from stmpc.reach.task_geometry import TaskGeometry
 
-#: Largest state dimension whose beliefs take the exact route under ``auto``.
+#: Largest state dimension whose beliefs may take the exact route under ``auto``.
 EXACT_BELIEF_DIM = 4
+#: Largest coupled dynamics block (:func:`stmpc.geometry.product.dynamics_blocks` of ``A``,
+#: ``B`` and the rows of ``W``) whose beliefs take the exact route under ``auto``.
+EXACT_BELIEF_BLOCK = 3
 ROUTES = ("auto", "exact", "outer")
 
 
-def belief_route(n: int) -> str:
-    """``"exact"`` or ``"outer"`` for beliefs in ``Rⁿ``: ``STMPC_BELIEF_ROUTE`` if set to one of
-    them, otherwise (``auto``) ``"outer"`` exactly when ``n > EXACT_BELIEF_DIM``."""
+@lru_cache(maxsize=64)
+def _largest_block(key: bytes, n: int, m: int, rows: int) -> int:
+    data = np.frombuffer(key, dtype=float)
+    A, B = data[:n * n].reshape(n, n), data[n * n:n * n + n * m].reshape(n, m)
+    WA = data[n * n + n * m:].reshape(rows, n)
+    return max(len(states) for states, _ in product.dynamics_blocks(A, B, WA, np.zeros((0, m))))
+
+
+def belief_route(A: np.ndarray, B: np.ndarray, W: HPolytope) -> str:
+    """``"exact"`` or ``"outer"`` for the beliefs of ``x⁺ = A x + B u + w``, ``w ∈ W``.
+
+    ``STMPC_BELIEF_ROUTE`` if set to one of them; otherwise (``auto``) ``"outer"`` exactly when
+    ``n > EXACT_BELIEF_DIM`` or a coupled block has more than ``EXACT_BELIEF_BLOCK`` states (the
+    exact sums then explode: a 4-state mass chain's exact prediction costs ~2 s a step), so the
+    drone, the planar scenario (two 2-state blocks) and the 3-state scenarios stay exact.
+    """
     route = os.environ.get("STMPC_BELIEF_ROUTE", "auto").strip().lower() or "auto"
     if route not in ROUTES:
         raise StmpcError(f"STMPC_BELIEF_ROUTE={route!r}; choose one of {', '.join(ROUTES)}")
-    if route == "auto":
-        return "outer" if n > EXACT_BELIEF_DIM else "exact"
-    return route
+    if route != "auto":
+        return route
+    A, B = np.asarray(A, dtype=float), np.asarray(B, dtype=float).reshape(A.shape[0], -1)
+    n, m = B.shape
+    if n > EXACT_BELIEF_DIM:
+        return "outer"
+    key = np.concatenate([A.ravel(), B.ravel(), W.A.ravel()]).tobytes()
+    return "outer" if _largest_block(key, n, m, W.n_constraints) > EXACT_BELIEF_BLOCK \
+        else "exact"
 
 
 @dataclass(frozen=True, eq=False)
@@ -94,7 +120,7 @@ def predict(belief: Sequence[Piece], t: int, u: np.ndarray, backend: SetBackend,
     """
     form = geometry.form
     out: list[Piece] = []
-    outer = belief_route(A.shape[0]) == "outer"
+    outer = belief_route(A, B, W) == "outer"
     for piece in belief:
         if piece.lazy is not None or (outer and piece.point is not None):
             out.extend(_predict_lazy(piece, t, u, backend, geometry, W, B, A))
