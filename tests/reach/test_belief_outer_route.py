@@ -10,10 +10,12 @@ exact belief), the exactness of the single-member containment, and the routing r
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
-from chain_models import mass_chain
 
+from chain_models import mass_chain
 from stmpc.control.plant import sample_disturbances
 from stmpc.geometry import ops
 from stmpc.geometry.lazy_sum import Disturbance, LazySum
@@ -23,7 +25,7 @@ from stmpc.reach.backends import make_backend
 from stmpc.reach.belief import Piece, belief_route, predict
 from stmpc.reach.task_geometry import TaskGeometry
 
-ROOT = __import__("pathlib").Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _chain_scenario(n: int, coupled: bool, w: float = 0.05) -> object:
