@@ -24,6 +24,7 @@ from stmpc.io.scenario_file import load_scenario, scenario_from_dict
 from stmpc.reach.backends import make_backend
 from stmpc.reach.belief import Piece, belief_route, predict
 from stmpc.reach.task_geometry import TaskGeometry
+from stmpc.reach.trigger import lazy_covered
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -195,3 +196,27 @@ def test_exact_route_unchanged_on_the_drone(monkeypatch):
     history = _realised_in_pieces(drone, drone.x0, np.array([[2.0], [1.0], [0.5]]), 200,
                                   "vertex", seed=3, route="exact")
     assert all(p.lazy is None for b in history for p in b)
+
+
+def test_union_cover_of_a_lazy_piece():
+    # A 6-D zonotope straddling x1 = 0: in neither half-box alone, in their union; with a gap
+    # between the halves it is not covered (the support-point probe finds a point in the gap).
+    A, _ = mass_chain(3)
+    W = HPolytope.box(-0.1 * np.ones(6), 0.1 * np.ones(6))
+    lazy = LazySum.point(np.zeros(6))
+    for _ in range(3):
+        lazy = lazy.step(A, np.zeros(6), Disturbance.of(W))
+    eye = np.vstack([np.eye(6), -np.eye(6)])
+    piece = Piece(lazy.template(eye), frozenset(), None, lazy)
+    backend = make_backend("python", A, np.zeros((6, 1)), W)
+    big = 5.0 * np.ones(6)
+
+    def half(lo1, hi1):
+        lo, hi = -big.copy(), big.copy()
+        lo[0], hi[0] = lo1, hi1
+        return HPolytope.box(lo, hi)
+
+    assert not any(lazy.inside(Q) for Q in (half(-5, 0), half(0, 5)))
+    assert lazy_covered(piece, [half(-5, 0), half(0, 5)], backend)
+    assert not lazy_covered(piece, [half(-5, -0.01), half(0.01, 5)], backend)
+    assert not lazy_covered(piece, [half(-5, 0)], backend)

@@ -115,6 +115,15 @@ class LazySum:
             h = h + support(self.base, D @ self.base_map)
         return h
 
+    def support_points(self, D: np.ndarray) -> np.ndarray | None:
+        """Points of ``L`` attaining ``h(d)`` for the rows of ``D`` (closed form
+        ``c + G sign(Gᵀd)``), or ``None`` when ``L`` has a base or a non-box ``W`` term (their
+        maximisers would need LPs). Every returned point lies in ``L``."""
+        if self.base is not None or self.maps:
+            return None
+        D = np.atleast_2d(np.asarray(D, dtype=float))
+        return self.centre + np.sign(D @ self.generators) @ self.generators.T
+
     def template(self, D: np.ndarray) -> HPolytope:
         """``{x : D x ≤ h(D)}`` (with :data:`TEMPLATE_SLACK`): an outer approximation of ``L``,
         tight along every row of ``D``."""

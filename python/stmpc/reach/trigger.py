@@ -68,20 +68,32 @@ def lazy_covered(piece: Piece, members: Sequence[HPolytope], backend: SetBackend
     """Safety of a piece on the outer belief route (:mod:`stmpc.reach.belief`).
 
     First exactly: the lazy set lies in one member when its support value on every row of the
-    member is within the row's offset (no approximation). Otherwise the backend's cover test
-    on the piece's template polytope refined by the rows of every member (offsets = exact
-    support values: an outer approximation of the piece, tight on every facet it is tested
-    against), which can only answer "covered" when the true piece is. An LP failure reads as
-    "not covered".
+    member is within the row's offset (no approximation). Then a rejection that is a proof:
+    the support points of the lazy set along every member row (and its centre) are points of
+    the true piece, so one of them in no member means "not covered". Otherwise the backend's
+    cover test on the piece's template polytope refined by the rows of every member (offsets =
+    exact support values: an outer approximation of the piece, tight on every facet it is
+    tested against), which can only answer "covered" when the true piece is. An LP failure
+    reads as "not covered".
     """
     lazy = piece.lazy
     try:
         if any(lazy.inside(Q) for Q in members):
             return True
-        rows = [piece.polytope.A] + [unit_rows(Q)[0] for Q in members]
-        D = np.vstack(rows)
+        units = [unit_rows(Q) for Q in members]
+        D = np.vstack([piece.polytope.A] + [Au for Au, _, _ in units])
         _, first = np.unique(np.round(D, 12), axis=0, return_index=True)
-        refined = lazy.template(D[np.sort(first)])
+        D = D[np.sort(first)]
+        probes = lazy.support_points(D)
+        if probes is not None:
+            probes = np.vstack([lazy.centre, probes])
+            held = np.zeros(len(probes), dtype=bool)
+            for Au, bu, empty in units:
+                if not empty:
+                    held |= np.all(probes @ Au.T - bu <= ops.TOL, axis=1)
+            if not held.all():
+                return False  # a point of the true piece lies in no member: a proof
+        refined = lazy.template(D)
     except SolverError:
         return False
     return backend.is_covered(refined, members)
