@@ -163,6 +163,10 @@ def test_single_member_containment_is_exact():
         b = h.copy()
         b[i] -= 1e-6
         assert not lazy.inside(HPolytope(tight.A, b))
+    # beyond a facet exactly when the lowest point along its normal is above the offset
+    lo = -h[6]  # min of x1 over the set
+    assert lazy.beyond_any(HPolytope(np.eye(6)[:1], np.array([lo - 1e-6])))
+    assert not lazy.beyond_any(HPolytope(np.eye(6)[:1], np.array([lo + 1e-6])))
     # with a base (the LP path) the same answers
     based = LazySum.of_polytope(HPolytope.box(-np.ones(6), np.ones(6))).step(
         A, np.zeros(6), Disturbance.of(W))

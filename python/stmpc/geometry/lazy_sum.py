@@ -160,6 +160,12 @@ class LazySum:
             raise SolverError("containment LP failed")
         return True
 
-    def beyond(self, a: np.ndarray, b: float, tol: float = TOL) -> bool:
-        """Whether ``L`` lies in ``{x : a·x ≥ b − tol‖a‖}`` (exact: ``−h(−a) ≥ b − tol‖a‖``)."""
-        return bool(-self.support(-np.atleast_2d(a))[0] >= b - tol * np.linalg.norm(a))
+    def beyond_any(self, P: HPolytope, tol: float = TOL) -> bool:
+        """Whether ``L`` lies beyond one facet of ``P``, in ``{x : a_i·x ≥ b_i − tol}`` for a
+        unit row ``a_i`` (exact: ``−h(−a_i) ≥ b_i − tol``; then ``L ∩ P`` has no interior)."""
+        A, b, empty = unit_rows(P, tol)
+        if empty:
+            return True
+        if A.shape[0] == 0:
+            return False
+        return bool(np.any(-self.support(-A) >= b - tol))

@@ -173,16 +173,19 @@ def _lazy_parts(piece: Piece, lazy: LazySum, t: int, backend: SetBackend,
     cells = geometry.update_cells(piece.indices, t)
     parts: list[tuple[LazySum, frozenset[int]]] = []
     undecided = []
-    for cell in cells:
-        C = cell.polytope
-        if C.n_constraints == 0 or lazy.inside(C):
-            # the cells of different outcomes have disjoint interiors: nothing else is reached
-            return [(lazy, cell.outcome)]
-        if any(lazy.beyond(a, b) for a, b in zip(C.A, C.b, strict=True)):
-            continue
-        undecided.append(cell)
-    if not undecided:
-        return parts
+    try:
+        for cell in cells:
+            C = cell.polytope
+            if C.n_constraints == 0 or lazy.inside(C):
+                # the cells of different outcomes have disjoint interiors: nothing else is hit
+                return [(lazy, cell.outcome)]
+            if lazy.beyond_any(C):
+                continue
+            undecided.append(cell)
+    except SolverError:  # a base LP failed: every cell is left to the backend's (guarded) split
+        undecided = list(cells)
+    if not undecided:  # beyond every cell (within tol of their boundaries): never drop it all
+        undecided = list(cells)
     split = backend.split(piece.polytope, [c.polytope for c in undecided])
     if all(part is None for part in split):
         # no interior anywhere (a lower-dimensional W): keep every nonempty intersection
