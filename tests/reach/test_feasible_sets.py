@@ -120,3 +120,4 @@ def test_drone_safe_states_never_lead_to_violation(drone, drone_sets, model):
 def test_planar_safe_states_never_lead_to_violation(planar, planar_sets, model):
     assert planar_sets.contains(0, planar.normal_form.all_indices, planar.x0)
     _rollouts_from_the_sets(planar, planar_sets, (0, 7, 12), 6, model, np.random.default_rng(12))
+

@@ -78,3 +78,30 @@ def test_the_shipped_scenarios_stay_on_the_exact_route(name):
     path = Path(__file__).resolve().parents[2] / "scenarios" / f"{name}.toml"
     scenario = load_scenario(path)
     assert not uses_inner_preimage(scenario.system, scenario.U)
+
+
+def test_equal_members_are_pre_imaged_once(chain4, monkeypatch):
+    """A member whose rows recur bit for bit at another ``(t, I)`` shares one pre-image: the
+    recursion (``chain4``) asks for one pre-image per distinct content, and its sets equal
+    those computed with one pre-image per member object."""
+    from stmpc.geometry import inner_preimage
+    from stmpc.reach import feasible_sets as fs
+
+    scenario, shared = chain4
+    asked: list[bytes] = []
+    original = inner_preimage.preimage_inner
+
+    def counting(S, *args, **kwargs):
+        asked.append(S.A.tobytes() + S.b.tobytes())
+        return original(S, *args, **kwargs)
+
+    monkeypatch.setattr(fs.inner_preimage, "preimage_inner", counting)
+    monkeypatch.setattr(fs, "_content_key", id)  # one pre-image per member object
+    separate = fs.compute_feasible_sets(scenario)
+    assert len(asked) > len(set(asked))  # the instance does repeat members
+    assert shared.stats["preimages"] == len(set(asked))
+    assert shared.members.keys() == separate.members.keys()
+    for key, members in shared.members.items():
+        for p, q in zip(members, separate.get(*key), strict=True):
+            np.testing.assert_array_equal(p.A, q.A)
+            np.testing.assert_array_equal(p.b, q.b)

@@ -179,7 +179,7 @@ def compute_feasible_sets(scenario, progress: Callable[[int], None] | None = Non
     faults = FaultLog()
     inner = uses_inner_preimage(system, U) if inner_route is None else inner_route
     n_uncertified = 0
-    by_member: dict[int, tuple[HPolytope, HPolytope | None]] = {}
+    by_member: dict[tuple, HPolytope | None] = {}  # pre-images by the member's content
 
     def interior(P: HPolytope) -> bool:
         return faults.guard("interior test", "no interior (dropped: inner)",
@@ -199,9 +199,10 @@ def compute_feasible_sets(scenario, progress: Callable[[int], None] | None = Non
         if key not in preimages:
             out = []
             for S in members.get(key, ()):
-                if id(S) in by_member:  # the same member in another (t + 1, I): same pre-image
-                    if by_member[id(S)][1] is not None:
-                        out.append(by_member[id(S)][1])
+                content = _content_key(S)
+                if content in by_member:  # the same member in another (t + 1, I), or equal
+                    if by_member[content] is not None:  # rows at another instant: the same
+                        out.append(by_member[content])  # pre-image (a pure function of S)
                     continue
                 pre = faults.guard("robust pre-image", "no pre-image (inner)",
                                    lambda S=S: pre_image(S), lambda: None)
@@ -216,7 +217,7 @@ def compute_feasible_sets(scenario, progress: Callable[[int], None] | None = Non
                         reduced.append(reduction.shrink)
                         pre = reduction.polytope
                 keep = pre if interior(pre) else None
-                by_member[id(S)] = (S, keep)  # S kept alive: its id stays unique
+                by_member[content] = keep
                 if keep is not None:
                     out.append(keep)
             preimages[key] = out
@@ -267,6 +268,12 @@ def compute_feasible_sets(scenario, progress: Callable[[int], None] | None = Non
                   "faults": float(len(sets.faults)),
                   "inner_route": float(inner), "uncertified": float(n_uncertified)}
     return sets
+
+
+def _content_key(P: HPolytope) -> tuple:
+    """A key equal for two polytopes with bit-identical rows ``(A, b)`` (the pre-image is a
+    deterministic function of them, so equal keys may share one)."""
+    return (P.A.shape, P.A.tobytes(), P.b.tobytes())
 
 
 #: Seconds after which a feasible-set computation shows a progress bar on a terminal.
