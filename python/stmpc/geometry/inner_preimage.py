@@ -21,13 +21,17 @@ of Sadraddini & Tedrake, "Linear encodings for polytope containment problems", C
 the projection's lifting restricted to an affine map). ``(M, y, Γ, β) = (I, 0, 0, u*)`` is
 feasible, so ``Q ⊇ Q₀`` (never worse than fixing the input).
 
-Two solvers of that LP (:data:`METHOD`): ``"farkas"`` — one sparse LP with all
-``rows(L) · rows(Q₀)`` multipliers (:func:`_largest_scale`); ``"cuts"`` (default) — cutting
-planes (:func:`_largest_scale_by_cuts`): a master LP over ``(M, y, Γ, β)`` only, the
-containment asked at finitely many points of ``Q₀``, each round adding for every violated row
-the maximiser over ``Q₀`` of its current direction; at the end the separation LPs' duals are
-the multipliers ``Λ``. The objective is ``Σ log M_kk`` by tangents (the log-volume for a
-diagonal or triangular ``M``; for a full ``M`` a proxy that rewards growth along the axes).
+Two solvers of that LP (:data:`METHOD`): ``"farkas"`` (default) — one sparse LP over
+``(Λ, M, y, Γ, β)`` (:func:`_largest_scale`, objective ``trace M``), where row ``i`` of ``L``
+may combine only the :data:`NEIGHBOURS_PER_DIM` · n rows of ``Q₀`` closest in angle to it
+(:func:`_multiplier_support`: fixing the other multipliers at zero only shrinks the LP's
+feasible set, so the result stays sound); ``"cuts"`` — cutting planes
+(:func:`_largest_scale_by_cuts`): a master LP over ``(M, y, Γ, β)`` only, the containment
+asked at finitely many points of ``Q₀``, each round adding for every violated row the
+maximiser over ``Q₀`` of its current direction; at the end the separation LPs' duals are the
+multipliers ``Λ``. The cutting-plane objective is ``Σ log M_kk`` by tangents (the log-volume
+for a diagonal or triangular ``M``; for a full ``M`` a proxy that rewards growth along the
+axes).
 
 Soundness (direction **inner**): every ``x ∈ Q`` has ``u = u(z) ∈ U`` with
 ``A x + B u ∈ S ⊖ W``, so ``Q ⊆ RPre(S)``. The LPs' solution is not trusted: ``Λ`` is clipped
@@ -40,9 +44,12 @@ the exact pre-image (a piecewise selector would be exact).
 Measured (coupled chain, ``n = 4``, ten backward steps from the target box, signed depth of
 ``x0 = 0`` in the last set; ``docs/DESIGN.md`` §5a): ``M`` diagonal stagnates at −2.3 (the
 sets stop growing toward ``x0``), lower-triangular reaches +0.40, full +0.65 (chosen); the
-exact route with the row knob (60) peaks at +0.12. One LP (``n = 8``, 63 × 55 rows): Farkas
-0.6 s, cuts 1.2 s for a diagonal map; only the cutting-plane master stays small for a full map
-(``n² + n + mn + m`` variables against ``rows² + n²`` for Farkas).
+exact route with the row knob (60) peaks at +0.12. Whole feasible sets of the ``coupled``
+family of ``scripts/bench.py`` (T = 15), cutting planes against the restricted Farkas LP
+(``NEIGHBOURS_PER_DIM = 1``): n = 4 3.4 → 1.8 s, n = 6 18.5 → 10.1 s, n = 8 80 → 23 s, the
+share of 20,000 points of ``x0 + [−1.5, 1.5]ⁿ`` inside the sets at ``t = 0`` 0.609 → 0.614
+(n = 4) and 0.475 → 0.478 (n = 6): faster and no smaller. The unrestricted Farkas LP (every
+multiplier) is as large and slower (n = 8: 92 s).
 """
 
 from __future__ import annotations
@@ -74,10 +81,10 @@ MAX_SCALE = 1e3
 #: ``"diagonal"``, ``"lower"`` (triangular, cuts only) or ``"full"``.
 MAP = "full"
 
-#: How the containment LP is solved: ``"cuts"`` (cutting planes over a small master LP,
-#: :func:`_largest_scale_by_cuts`, diagonal map) or ``"farkas"`` (one LP with every
-#: multiplier, :func:`_largest_scale`, any :data:`MAP`).
-METHOD = "cuts"
+#: How the containment LP is solved: ``"farkas"`` (one sparse LP with the multipliers of
+#: :data:`NEIGHBOURS_PER_DIM`, :func:`_largest_scale`, any :data:`MAP`) or ``"cuts"``
+#: (cutting planes over a small master LP, :func:`_largest_scale_by_cuts`).
+METHOD = "farkas"
 
 #: Objective of the cutting-plane master: ``"volume"`` (``Σ log s_k``, by the tangents at
 #: :data:`TANGENTS`) or ``"trace"`` (``Σ s_k``).
@@ -87,9 +94,10 @@ TANGENTS = (0.25, 0.5, 0.7, 0.85, 1.0, 1.2, 1.5, 2.0, 3.0, 5.0)
 #: Rounds of cutting planes before giving up (then the fixed-input template is used).
 MAX_ROUNDS = 60
 
-#: Multipliers per target row of the containment LP, per state dimension
+#: Multipliers per row of the lifted set in the Farkas LP, per state dimension: row ``i`` may
+#: combine the ``round(NEIGHBOURS_PER_DIM · n)`` rows of ``Q₀`` closest in angle
 #: (:func:`_multiplier_support`; ``0``: all, the full encoding).
-NEIGHBOURS_PER_DIM = 0
+NEIGHBOURS_PER_DIM = 1.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -170,12 +178,15 @@ def _largest_scale(H0: np.ndarray, h0: np.ndarray, C: np.ndarray, D: np.ndarray,
     """``(M, y, Γ, β, Λ)`` maximising ``trace M`` subject to the Farkas conditions of the module
     docstring (one sparse LP), or ``None`` when the LP does not end optimal. ``shape``:
     ``"scale"`` (``M = λ I``), ``"diagonal"`` or ``"full"`` (default :data:`MAP`);
-    ``neighbours``: :func:`_multiplier_support` (default :data:`NEIGHBOURS_PER_DIM` · n)."""
+    ``neighbours``: :func:`_multiplier_support` (default ``round(NEIGHBOURS_PER_DIM · n)``,
+    all when :data:`NEIGHBOURS_PER_DIM` is ``0``)."""
     shape = MAP if shape is None else shape
     r, n = C.shape
     q = H0.shape[0]
     m = D.shape[1]
-    K = NEIGHBOURS_PER_DIM * n if neighbours is None else neighbours
+    if neighbours is None:
+        neighbours = max(1, round(NEIGHBOURS_PER_DIM * n)) if NEIGHBOURS_PER_DIM else 0
+    K = neighbours
     mask = _multiplier_support(H0, C, K)
     pi, pj = np.nonzero(mask)  # multiplier variables Λ_{pi, pj}
     n_lam = len(pi)
