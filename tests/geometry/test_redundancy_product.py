@@ -38,6 +38,57 @@ def test_lp_redundancy_keeps_exactly_the_qhull_facets(n, seed):
     assert R.n_constraints == len(distinct)
 
 
+@pytest.mark.parametrize("n", [3, 5])
+@pytest.mark.parametrize("seed", range(3))
+def test_lp_redundancy_with_axis_rows_keeps_exactly_the_qhull_facets(n, seed):
+    """A box (the state box of a feasible-set member) cut by random rows, with rows redundant
+    for the box alone, rows redundant only for the cuts, and cuts just inside a box corner:
+    the closed-form box pre-pass (:func:`redundancy.box_redundant`) and Clarkson together keep
+    exactly Qhull's facets."""
+    from stmpc.geometry import redundancy
+
+    rng = np.random.default_rng(100 + seed)
+    eye = np.eye(n)
+    P, centre, _ = random_polytope(rng, n, m=3 * n)
+    lower, upper = centre - 0.6, centre + 0.6  # a box that cuts P
+    loose = rng.normal(size=(4, n))
+    loose /= np.linalg.norm(loose, axis=1)[:, None]
+    loose_b = loose @ centre + np.abs(loose) @ np.full(n, 0.6) + 0.3  # box-redundant
+    corner = loose[:2]
+    corner_b = corner @ centre + np.abs(corner) @ np.full(n, 0.6) - 1e-3  # cuts a corner
+    Q = HPolytope(np.vstack([P.A, eye, -eye, loose, corner, P.A[:2]]),
+                  np.concatenate([P.b, upper, -lower, loose_b, corner_b, P.b[:2] + 0.4]))
+    A, b, _ = ops.unit_rows(Q)
+    marked = redundancy.box_redundant(A, b)
+    assert marked[len(P.b) + 2 * n:len(P.b) + 2 * n + 4].all()  # the loose rows
+    assert not marked[len(P.b) + 2 * n + 4:len(P.b) + 2 * n + 6].any()  # the corner cuts
+    R = ops.remove_redundancy(Q, method="lp")
+    V = qhull_vertices(Q, centre)
+    Ah, bh = qhull_hull(V)
+    Ah, bh = Ah / np.linalg.norm(Ah, axis=1)[:, None], bh / np.linalg.norm(Ah, axis=1)
+    for a, beta in zip(R.A, R.b, strict=True):
+        assert np.any(np.all(np.abs(Ah - a) < 1e-6, axis=1) & (np.abs(bh - beta) < 1e-6))
+    distinct = {tuple(np.round(np.r_[a, beta], 5)) for a, beta in zip(Ah, bh, strict=True)}
+    assert R.n_constraints == len(distinct)
+
+
+def test_subset_skips_shared_rows_and_still_decides_exactly():
+    """``is_subset`` skips the rows of ``outer`` that ``inner`` has itself; the answer equals
+    the vertex test in both directions (shared rows, one extra cut, a looser copy)."""
+    rng = np.random.default_rng(7)
+    n = 4
+    P, centre, _ = random_polytope(rng, n, m=4 * n)
+    cut = HPolytope(P.A[:1] * -1.0, -(P.A[0] @ centre) * np.ones(1))  # half of P
+    half = ops.intersection(P, cut)
+    assert ops.is_subset(half, P) and not ops.is_subset(P, half)
+    looser = HPolytope(P.A, P.b + 0.1)
+    assert ops.is_subset(P, looser) and not ops.is_subset(looser, P)
+    for inner, outer in [(half, P), (P, half), (P, looser), (looser, P)]:
+        V = qhull_vertices(inner, ops.chebyshev_ball(inner)[0])
+        Ao, bo, _ = ops.unit_rows(outer)
+        assert ops.is_subset(inner, outer) == bool(np.all(V @ Ao.T <= bo + 1e-9))
+
+
 @pytest.mark.parametrize("seed", range(3))
 def test_lp_redundancy_never_enlarges_the_set_among_nearly_parallel_rows(seed):
     """A row nearly parallel to a facet and tighter than it by ~1e-7 somewhere (within HiGHS'

@@ -105,3 +105,28 @@ def test_equal_members_are_pre_imaged_once(chain4, monkeypatch):
         for p, q in zip(members, separate.get(*key), strict=True):
             np.testing.assert_array_equal(p.A, q.A)
             np.testing.assert_array_equal(p.b, q.b)
+
+
+def test_pruning_with_box_point_witnesses_keeps_the_same_members(monkeypatch):
+    """``prune_contained`` skips a pair when a box point of one lies outside the other; the
+    members kept equal those of the exact tests alone (witnesses disabled), on 4-D polytopes
+    with nested, equal and overlapping ones."""
+    from stmpc.geometry.polytope import HPolytope
+    from stmpc.reach import feasible_sets as fs
+
+    rng = np.random.default_rng(5)
+    polytopes = []
+    for _ in range(6):  # a box around a random centre cut by random rows, and a shrunk copy
+        c = rng.uniform(-1.0, 1.0, size=4)
+        N = rng.normal(size=(8, 4))
+        N /= np.linalg.norm(N, axis=1)[:, None]
+        A = np.vstack([N, np.eye(4), -np.eye(4)])
+        b = np.concatenate([N @ c + rng.uniform(1.0, 1.6, 8), c + 2.0, 2.0 - c])
+        polytopes += [HPolytope(A, b), HPolytope(A, b - 0.3)]
+    polytopes.append(polytopes[0])  # the same object twice
+    polytopes.append(HPolytope(polytopes[2].A.copy(), polytopes[2].b.copy()))  # an equal one
+    with_witnesses = fs.prune_contained(polytopes, cache={})
+    monkeypatch.setattr(fs, "WITNESS_MARGIN", np.inf)
+    exact_only = fs.prune_contained(polytopes)
+    assert [id(p) for p in with_witnesses] == [id(p) for p in exact_only]
+    assert len(with_witnesses) <= 7  # the shrunk copies and the repeats are gone

@@ -277,8 +277,9 @@ def is_subset(inner: HPolytope, outer: HPolytope, tol: float = TOL) -> bool:
     Exact. The empty set is a subset of everything. With vertices of ``inner`` (cached, or
     enumerated in dimension ≤ 3) it is one matrix product; otherwise one LP per row of
     ``outer``, stopping at the first row an optimum exceeds (a witness: "not a subset", even if
-    a later LP would have failed). On :class:`SolverError` a safety check must read "not a
-    subset".
+    a later LP would have failed), skipping the rows ``inner`` has itself (same unit normal,
+    offset no larger: they hold on ``inner``). On :class:`SolverError` a safety check must read
+    "not a subset".
     """
     Ao, bo, outer_empty = unit_rows(outer, tol)
     V = inner.vertices
@@ -294,6 +295,17 @@ def is_subset(inner: HPolytope, outer: HPolytope, tol: float = TOL) -> bool:
         return is_empty(inner, tol)
     if Ao.shape[0] == 0:
         return True
+    Ai, bi, inner_empty = unit_rows(inner, tol)
+    if inner_empty:
+        return True
+    # a row of ``outer`` that ``inner`` has too (same unit normal, offset no larger) holds on
+    # ``inner`` without an LP (its support there is at most that offset)
+    if Ai.shape[0]:
+        same = np.all(Ao[:, None, :] == Ai[None, :, :], axis=2)  # bit-identical normals
+        held = np.any(same & (bi[None, :] <= bo[:, None] + tol), axis=1)
+        Ao, bo = Ao[~held], bo[~held]
+        if Ao.shape[0] == 0:
+            return True
     values, statuses = maximize_many(inner.A, inner.b, Ao, stop_above=bo + tol)
     if "skipped" in statuses or np.any(values > bo + tol):
         return False  # a row of ``outer`` is exceeded (an optimum, so a true witness)

@@ -43,7 +43,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from stmpc.errors import SolverError
 from stmpc.geometry import approx, inner_preimage, ops, product
+from stmpc.geometry.lp import maximize_many_with_duals
 from stmpc.geometry.polytope import HPolytope
 from stmpc.reach.fault_log import FaultLog
 from stmpc.reach.task_geometry import TaskGeometry
@@ -180,6 +182,7 @@ def compute_feasible_sets(scenario, progress: Callable[[int], None] | None = Non
     inner = uses_inner_preimage(system, U) if inner_route is None else inner_route
     n_uncertified = 0
     by_member: dict[tuple, HPolytope | None] = {}  # pre-images by the member's content
+    boxes: BoxCache = {}
 
     def interior(P: HPolytope) -> bool:
         return faults.guard("interior test", "no interior (dropped: inner)",
@@ -251,8 +254,8 @@ def compute_feasible_sets(scenario, progress: Callable[[int], None] | None = Non
         # Monotone closure: whoever can complete I can complete any J ⊆ I.
         for indices, candidates in computed.items():
             extra = [p for bigger, ps in computed.items() if bigger > indices for p in ps]
-            kept = keep_largest(prune_contained(candidates + extra, faults), member_limit,
-                                faults)
+            kept = keep_largest(prune_contained(candidates + extra, faults, boxes),
+                                member_limit, faults, boxes)
             if kept:
                 members[(t, indices)] = tuple(kept)
         if progress is not None:
@@ -275,6 +278,10 @@ def _content_key(P: HPolytope) -> tuple:
     deterministic function of them, so equal keys may share one)."""
     return (P.A.shape, P.A.tobytes(), P.b.tobytes())
 
+
+#: Relative distance beyond a row at which a point of one polytope proves that it is not
+#: contained in another (:func:`prune_contained`; LP maximisers are feasible to ~1e-7).
+WITNESS_MARGIN = 1e-6
 
 #: Seconds after which a feasible-set computation shows a progress bar on a terminal.
 PROGRESS_AFTER = 1.0
@@ -303,27 +310,51 @@ def _stderr_is_terminal() -> bool:
         return False
 
 
-def _boxes(polytopes: list[HPolytope], faults: FaultLog | None = None
-           ) -> tuple[np.ndarray, np.ndarray]:
+#: Per polytope (by ``id``, the polytope kept alive beside it): its bounding box and the LP
+#: maximisers that gave it, ``(P, lower, upper, points)``; shared by :func:`prune_contained`
+#: and :func:`keep_largest` within one recursion.
+BoxCache = dict[int, tuple[HPolytope, np.ndarray, np.ndarray, np.ndarray]]
+
+
+def _box_and_points(p: HPolytope, faults: FaultLog, cache: BoxCache | None
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(lower, upper, points)`` of ``p``: its bounding box and up to ``2n`` points of ``p``
+    (cached vertices, or the maximisers of the ``2n`` box LPs); a box whose LPs fail is
+    ``(−∞, +∞)`` with no points."""
+    if cache is not None and id(p) in cache:
+        return cache[id(p)][1:]
+    if p.vertices is not None and len(p.vertices):
+        out = (p.vertices.min(axis=0), p.vertices.max(axis=0), p.vertices)
+    else:
+        n = p.dim
+        unknown = (np.full(n, -np.inf), np.full(n, np.inf), np.zeros((0, n)))
+
+        def extremes():
+            if p.dim <= ops.VERTEX_DIM or ops.box_bounds(p) is not None:
+                return (*ops.bounding_box(p), np.zeros((0, n)))  # closed forms, no points
+            eye = np.eye(n)
+            values, X, _, ok = maximize_many_with_duals(p.A, p.b, np.vstack([eye, -eye]))
+            if not ok:
+                raise SolverError("bounding-box LP did not end optimal")
+            return -values[n:], values[:n], X
+
+        out = faults.guard("bounding box", "box unknown", extremes, lambda: unknown)
+    if cache is not None:
+        cache[id(p)] = (p, *out)
+    return out
+
+
+def _boxes(polytopes: list[HPolytope], faults: FaultLog | None = None,
+           cache: BoxCache | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Bounding boxes ``(lower, upper)``, shape ``(k, n)`` each (cached vertices or LPs); a box
     whose LPs fail is ``(−∞, +∞)``."""
     faults = FaultLog() if faults is None else faults
-    lower, upper = [], []
-    for p in polytopes:
-        if p.vertices is not None and len(p.vertices):
-            lower.append(p.vertices.min(axis=0))
-            upper.append(p.vertices.max(axis=0))
-        else:
-            unknown = (np.full(p.dim, -np.inf), np.full(p.dim, np.inf))
-            lo, hi = faults.guard("bounding box", "box unknown", lambda p=p: ops.bounding_box(p),
-                                  lambda u=unknown: u)
-            lower.append(lo)
-            upper.append(hi)
-    return np.array(lower), np.array(upper)
+    boxes = [_box_and_points(p, faults, cache) for p in polytopes]
+    return np.array([b[0] for b in boxes]), np.array([b[1] for b in boxes])
 
 
-def keep_largest(polytopes: list[HPolytope], limit: int, faults: FaultLog | None = None
-                 ) -> list[HPolytope]:
+def keep_largest(polytopes: list[HPolytope], limit: int, faults: FaultLog | None = None,
+                 cache: BoxCache | None = None) -> list[HPolytope]:
     """At most ``limit`` members: the ones with the largest bounding-box volume.
 
     Dropping members of a union shrinks it, so this is a sound *inner* approximation of the
@@ -331,33 +362,53 @@ def keep_largest(polytopes: list[HPolytope], limit: int, faults: FaultLog | None
     """
     if limit <= 0 or len(polytopes) <= limit:
         return polytopes
-    lower, upper = _boxes(polytopes, faults)
+    lower, upper = _boxes(polytopes, faults, cache)
     volume = np.sum(np.log(np.maximum(upper - lower, 1e-12)), axis=1)
     order = np.sort(np.argsort(-volume, kind="stable")[:limit])
     return [polytopes[i] for i in order]
 
 
-def prune_contained(polytopes: list[HPolytope], faults: FaultLog | None = None
-                    ) -> list[HPolytope]:
+def prune_contained(polytopes: list[HPolytope], faults: FaultLog | None = None,
+                    cache: BoxCache | None = None) -> list[HPolytope]:
     """Drop every polytope contained in another of the list (the union is unchanged).
 
-    Of two equal polytopes the first is kept. Pairs whose bounding boxes are not nested are
-    skipped before the exact test (a necessary condition, so nothing is pruned wrongly); a
-    containment test that fails reads "not contained" (both kept).
+    Of two equal polytopes the first is kept. Two necessary conditions skip a pair before the
+    exact test (so nothing is pruned wrongly): nested bounding boxes, and every one of the
+    inner polytope's box points (vertices, or the box LPs' maximisers: points of it) inside
+    the outer one — a point outside by more than :data:`WITNESS_MARGIN` proves "not
+    contained". A containment test that fails reads "not contained" (both kept).
     """
     faults = FaultLog() if faults is None else faults
+    points: list[np.ndarray] = []
 
-    def subset(p: HPolytope, q: HPolytope) -> bool:
+    def outside(k: int, j: int) -> bool:
+        """A box point of polytope ``k`` lies outside polytope ``j``: ``k ⊄ j``."""
+        q = polytopes[j]
+        if not len(points[k]) or not q.n_constraints:
+            return False
+        slack = points[k] @ q.A.T - q.b
+        scale = WITNESS_MARGIN * (1.0 + np.abs(q.b)) * np.maximum(
+            np.linalg.norm(q.A, axis=1), 1.0)
+        return bool(np.any(slack > scale))
+
+    def subset(k: int, j: int) -> bool:
+        if outside(k, j):
+            return False
         return faults.guard("containment", "not contained (both kept)",
-                            lambda: ops.is_subset(p, q), lambda: False)
+                            lambda: ops.is_subset(polytopes[k], polytopes[j]), lambda: False)
 
     if len(polytopes) > 8:
-        lower, upper = _boxes(polytopes, faults)
+        boxes = [_box_and_points(p, faults, cache) for p in polytopes]
+        lower = np.array([b[0] for b in boxes])
+        upper = np.array([b[1] for b in boxes])
+        points = [b[2] for b in boxes]
         slack = 1e-7
         nested = np.all(lower[:, None, :] >= lower[None, :, :] - slack, axis=2) & \
             np.all(upper[:, None, :] <= upper[None, :, :] + slack, axis=2)
     else:
         nested = np.ones((len(polytopes), len(polytopes)), dtype=bool)
+        points = [np.zeros((0, p.dim)) if p.vertices is None else p.vertices
+                  for p in polytopes]
     kept: list[HPolytope] = []
     for k, p in enumerate(polytopes):
         dominated = False
@@ -370,7 +421,7 @@ def prune_contained(polytopes: list[HPolytope], faults: FaultLog | None = None
                     dominated = True
                     break
                 continue
-            if subset(p, q) and (j < k or not subset(q, p)):
+            if subset(k, j) and (j < k or not subset(j, k)):
                 dominated = True
                 break
         if not dominated:
