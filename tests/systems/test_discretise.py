@@ -102,3 +102,18 @@ def test_bad_units_are_refused(units, key, reason):
     with pytest.raises(ScenarioError) as info:
         scenario_from_dict(data)
     assert info.value.key == key and reason in info.value.reason
+
+
+def test_equals_scipy_zoh_on_random_coupled_systems():
+    """Bit for bit what ``scipy.signal.cont2discrete(..., method="zoh")`` gives (the oracle),
+    on random unstable and coupled systems up to 12 states."""
+    from scipy.signal import cont2discrete
+
+    rng = np.random.default_rng(3)
+    for n, m in [(2, 1), (6, 3), (12, 6)]:
+        A_c, B_c = rng.normal(size=(n, n)), rng.normal(size=(n, m))
+        A, B = discretise(A_c, B_c, 0.3)
+        A_ref, B_ref, *_ = cont2discrete((A_c, B_c, np.zeros((0, n)), np.zeros((0, m))), 0.3,
+                                         method="zoh")
+        np.testing.assert_array_equal(A, A_ref)
+        np.testing.assert_array_equal(B, B_ref)

@@ -86,9 +86,10 @@ def discretise(A_c: np.ndarray, B_c: np.ndarray, dt: float) -> tuple[np.ndarray,
     """Zero-order-hold discretisation of ``ẋ = A_c x + B_c u`` with sampling time ``dt``.
 
     With the input held constant over each step,
-    ``A = e^{A_c dt}`` and ``B = (∫_0^dt e^{A_c s} ds) B_c``, computed by
-    :func:`scipy.signal.cont2discrete` (``method="zoh"``; the matrix exponential of the
-    augmented matrix ``[[A_c, B_c], [0, 0]] dt``). The double integrator
+    ``A = e^{A_c dt}`` and ``B = (∫_0^dt e^{A_c s} ds) B_c``, both read off the matrix
+    exponential of the augmented matrix ``[[A_c, B_c], [0, 0]] dt`` (:func:`scipy.linalg.expm`;
+    what :func:`scipy.signal.cont2discrete` computes with ``method="zoh"``, bit for bit,
+    without importing :mod:`scipy.signal`, which takes seconds). The double integrator
     ``A_c = [[0, 1], [0, 0]]``, ``B_c = [[0], [1]]`` gives ``A = [[1, dt], [0, 1]]``,
     ``B = [[dt²/2], [dt]]``. The disturbance ``w_t`` of the discrete model (paper eq. (1)) is
     not discretised: ``W`` is the set of per-step disturbances of the result.
@@ -96,7 +97,7 @@ def discretise(A_c: np.ndarray, B_c: np.ndarray, dt: float) -> tuple[np.ndarray,
     Raises ``ValueError`` unless ``A_c`` is square, ``B_c`` has as many rows, and ``dt`` is a
     positive finite number.
     """
-    from scipy.signal import cont2discrete
+    from scipy.linalg import expm
 
     A_c = np.atleast_2d(np.asarray(A_c, dtype=float))
     B_c = np.asarray(B_c, dtype=float)
@@ -109,6 +110,7 @@ def discretise(A_c: np.ndarray, B_c: np.ndarray, dt: float) -> tuple[np.ndarray,
         raise ValueError(f"B_c must have {n} rows, got shape {B_c.shape}")
     if not (isinstance(dt, (int, float, np.floating)) and np.isfinite(dt) and dt > 0):
         raise ValueError(f"dt must be a positive finite number, got {dt!r}")
-    C, D = np.zeros((0, n)), np.zeros((0, B_c.shape[1]))
-    A, B, *_ = cont2discrete((A_c, B_c, C, D), float(dt), method="zoh")
-    return np.asarray(A, dtype=float), np.asarray(B, dtype=float)
+    m = B_c.shape[1]
+    augmented = np.vstack([np.hstack([A_c, B_c]), np.zeros((m, n + m))])
+    exponential = expm(float(dt) * augmented)[:n, :]
+    return np.array(exponential[:, :n]), np.array(exponential[:, n:])
