@@ -78,3 +78,55 @@ def test_the_shipped_scenarios_stay_on_the_exact_route(name):
     path = Path(__file__).resolve().parents[2] / "scenarios" / f"{name}.toml"
     scenario = load_scenario(path)
     assert not uses_inner_preimage(scenario.system, scenario.U)
+
+
+def test_equal_members_are_pre_imaged_once(chain4, monkeypatch):
+    """A member whose rows recur bit for bit at another ``(t, I)`` shares one pre-image: the
+    recursion (``chain4``) asks for one pre-image per distinct content, and its sets equal
+    those computed with one pre-image per member object."""
+    from stmpc.geometry import inner_preimage
+    from stmpc.reach import feasible_sets as fs
+
+    scenario, shared = chain4
+    asked: list[bytes] = []
+    original = inner_preimage.preimage_inner
+
+    def counting(S, *args, **kwargs):
+        asked.append(S.A.tobytes() + S.b.tobytes())
+        return original(S, *args, **kwargs)
+
+    monkeypatch.setattr(fs.inner_preimage, "preimage_inner", counting)
+    monkeypatch.setattr(fs, "_content_key", id)  # one pre-image per member object
+    separate = fs.compute_feasible_sets(scenario)
+    assert len(asked) > len(set(asked))  # the instance does repeat members
+    assert shared.stats["preimages"] == len(set(asked))
+    assert shared.members.keys() == separate.members.keys()
+    for key, members in shared.members.items():
+        for p, q in zip(members, separate.get(*key), strict=True):
+            np.testing.assert_array_equal(p.A, q.A)
+            np.testing.assert_array_equal(p.b, q.b)
+
+
+def test_pruning_with_box_point_witnesses_keeps_the_same_members(monkeypatch):
+    """``prune_contained`` skips a pair when a box point of one lies outside the other; the
+    members kept equal those of the exact tests alone (witnesses disabled), on 4-D polytopes
+    with nested, equal and overlapping ones."""
+    from stmpc.geometry.polytope import HPolytope
+    from stmpc.reach import feasible_sets as fs
+
+    rng = np.random.default_rng(5)
+    polytopes = []
+    for _ in range(6):  # a box around a random centre cut by random rows, and a shrunk copy
+        c = rng.uniform(-1.0, 1.0, size=4)
+        N = rng.normal(size=(8, 4))
+        N /= np.linalg.norm(N, axis=1)[:, None]
+        A = np.vstack([N, np.eye(4), -np.eye(4)])
+        b = np.concatenate([N @ c + rng.uniform(1.0, 1.6, 8), c + 2.0, 2.0 - c])
+        polytopes += [HPolytope(A, b), HPolytope(A, b - 0.3)]
+    polytopes.append(polytopes[0])  # the same object twice
+    polytopes.append(HPolytope(polytopes[2].A.copy(), polytopes[2].b.copy()))  # an equal one
+    with_witnesses = fs.prune_contained(polytopes, cache={})
+    monkeypatch.setattr(fs, "WITNESS_MARGIN", np.inf)
+    exact_only = fs.prune_contained(polytopes)
+    assert [id(p) for p in with_witnesses] == [id(p) for p in exact_only]
+    assert len(with_witnesses) <= 7  # the shrunk copies and the repeats are gone
