@@ -56,8 +56,10 @@ disjunctions, and are exact for the belief's outer box of a single piece; we cho
 
 from __future__ import annotations
 
+import threading
 import time
-from dataclasses import dataclass
+from collections import OrderedDict
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -100,6 +102,33 @@ class IntervalChoice:
 #: Inflations of ``W``'s vertices tried by the sequence targets, in order (module docstring).
 SEQUENCE_INFLATIONS = (1.02, 1.1)
 
+#: How many answers of :meth:`IntervalPlanner.choose` are kept for repeated triggers.
+CHOICE_MEMO_SIZE = 64
+
+
+@dataclass
+class _Search:
+    """The work of one :meth:`IntervalPlanner.choose` call: the extra solves and their time,
+    the trigger procedures' time, and the plans already judged, each with its trigger
+    procedure's answer (the default plan's first). The trigger procedure is a function of
+    ``(t, x, I, inputs)``, so a candidate whose inputs equal a judged plan's *exactly* takes
+    that plan's answer instead of a second belief prediction. ``repeatable``: no solve hit its
+    time limit (the answer does not depend on the machine's speed)."""
+
+    judged: list[tuple[np.ndarray, TriggerResult]]
+    solves: int = 0
+    solve_time: float = 0.0
+    judge_time: float = 0.0
+    repeatable: bool = True
+    reused: int = 0
+
+    def solved(self, result) -> None:
+        """Count one Problem 1 solve."""
+        self.solves += 1
+        self.solve_time += result.solve_time
+        if result.status == "time_limit":
+            self.repeatable = False
+
 
 class IntervalPlanner:
     """State targets, sequence targets and the search over ``k`` for one scenario and its
@@ -115,6 +144,10 @@ class IntervalPlanner:
         self.margin = float(margin)
         self._members: dict[tuple[int, frozenset[int], int], list] = {}
         self._witness: dict[tuple[int, int], list] = {}
+        # shared by the forks of a controller (runs from the same x0 repeat their first
+        # trigger); the lock keeps interleaved runs in threads from evicting at once
+        self._choices: OrderedDict[tuple, IntervalChoice] = OrderedDict()
+        self._choices_lock = threading.Lock()
 
     # ----------------------------------------------------------------- shrunk sets (cached)
     def members(self, s: int, indices: frozenset[int], j: int) -> list:
@@ -183,17 +216,32 @@ class IntervalPlanner:
                 form.expiring(current, s)
         return out
 
+    # ----------------------------------------------------------------- judging a candidate
+    def judge(self, t: int, x: np.ndarray, indices: frozenset[int], inputs: np.ndarray,
+              T_max: int, search: _Search) -> TriggerResult:
+        """The trigger procedure's answer for ``inputs`` ``(T − t, m)``: a judged plan's when
+        the inputs equal it exactly (:class:`_Search`), else a new one (timed, remembered)."""
+        for known, result in search.judged:
+            if known.shape == inputs.shape and np.array_equal(known, inputs):
+                search.reused += 1
+                return result
+        start = time.perf_counter()
+        result = trigger_time(t, x, indices, inputs, self.context, T_max, self.form.horizon)
+        search.judge_time += time.perf_counter() - start
+        search.judged.append((inputs, result))
+        return result
+
     # ----------------------------------------------------------------- sequence targets
     def sequence_plan(self, t: int, x: np.ndarray, indices: frozenset[int], K: float,
                       first: FirstInputRows, k: int, bound: float, settings: PlannerSettings,
-                      T_max: int):
+                      T_max: int, search: _Search):
         """Problem 1 with the robust first step and the sequence targets of
         :mod:`stmpc.control.interval_bound` for ``τ ≥ k`` (``W``'s vertices inflated by each
         of :data:`SEQUENCE_INFLATIONS` in turn), judged by the trigger procedure: the first
         candidate within ``bound`` whose interval reaches ``k``, else the best one found (or
-        ``None``). Returns ``(result, trigger, solves, solve_time, trigger_time)``."""
+        ``None``). Returns ``(result, trigger)``; the work is counted in ``search``."""
         T = self.form.horizon
-        best, solves, solve_time, judge_time = None, 0, 0.0, 0.0
+        best = None
         tol = 1e-9 * max(1.0, abs(bound))
         for inflation in SEQUENCE_INFLATIONS:
             targets = sequence_targets(self.scenario, t, x, indices, k,
@@ -201,22 +249,19 @@ class IntervalPlanner:
                                        margin=self.margin, nominal=False)
             result = plan(self.scenario, t, x, indices, K,
                           first_input_choices=[first] + targets.choices(), settings=settings)
-            solves += 1
-            solve_time += result.solve_time
+            search.solved(result)
             if not (result.feasible and satisfies(result.inputs[0], first)
                     and result.cost <= bound + tol):
                 break  # a larger inflation only costs more
             inputs = np.asarray(result.inputs, dtype=float)[:T - t]
-            start = time.perf_counter()
-            judged = trigger_time(t, x, indices, inputs, self.context, T_max, T)
-            judge_time += time.perf_counter() - start
+            judged = self.judge(t, x, indices, inputs, T_max, search)
             if best is None or judged.tau > best[1].tau:
                 best = (result, judged)
             if judged.tau >= k:
                 break
         if best is None:
-            return None, None, solves, solve_time, judge_time
-        return best[0], best[1], solves, solve_time, judge_time
+            return None, None
+        return best
 
     # ----------------------------------------------------------------- the search over k
     def choose(self, t: int, x: np.ndarray, indices: frozenset[int], K: float,
@@ -227,30 +272,62 @@ class IntervalPlanner:
         not-accepted :class:`IntervalChoice` when none beats ``default_trigger.tau``.
 
         ``spent``: the cost the run has applied before ``t`` when the budget is relative to the
-        run's projected cost (``spent + J_k ≤ (1 + budget)·(spent + J*)``); ``0`` for the plan."""
+        run's projected cost (``spent + J_k ≤ (1 + budget)·(spent + J*)``); ``0`` for the plan.
+
+        The answer is a function of the arguments (``first`` and ``default_trigger`` follow
+        from the others), so it is remembered for the last :data:`CHOICE_MEMO_SIZE` triggers
+        and a repeated one — every run of a sweep starts from the same ``x0`` — takes it
+        without a solve (``solves``, ``solve_time`` and ``trigger_time`` then ``0``). Not
+        remembered: an answer with a solver time limit, or with a failed set operation (the
+        closed loop reports those as events of the trigger where they happened)."""
+        default = np.asarray(default, dtype=float)
+        key = (t, np.asarray(x, dtype=float).tobytes(), frozenset(indices), float(K),
+               default.shape, default.tobytes(), float(budget), int(T_max), settings,
+               float(spent))
+        with self._choices_lock:
+            known = self._choices.get(key)
+            if known is not None:
+                self._choices.move_to_end(key)
+        if known is not None:
+            return replace(known, inputs=None if known.inputs is None else known.inputs.copy(),
+                           solves=0, solve_time=0.0, trigger_time=0.0)
+        faults = len(getattr(self.context.backend, "faults", ()))
+        search = _Search(judged=[(default, default_trigger)])
+        choice = self._search(t, x, indices, K, first, default, default_trigger, budget,
+                              T_max, settings, spent, search)
+        if search.repeatable and len(getattr(self.context.backend, "faults", ())) == faults:
+            with self._choices_lock:
+                self._choices[key] = choice
+                while len(self._choices) > CHOICE_MEMO_SIZE:
+                    self._choices.popitem(last=False)
+        return choice
+
+    def _search(self, t: int, x: np.ndarray, indices: frozenset[int], K: float,
+                first: FirstInputRows, default: np.ndarray, default_trigger: TriggerResult,
+                budget: float, T_max: int, settings: PlannerSettings, spent: float,
+                search: _Search) -> IntervalChoice:
+        """:meth:`choose` without the memo."""
         T = self.form.horizon
         k_max = min(T_max, T - t)
         tau0 = default_trigger.tau
         J_star = planner_for(self.scenario).cost_of(t, x, default)
         bound = (1.0 + budget) * (spent + J_star) - spent
-        none = IntervalChoice(False, None, None, tau0, J_star, bound, 0, 0.0, 0.0, J_star)
         if tau0 >= k_max:
-            return none
+            return IntervalChoice(False, None, None, tau0, J_star, bound, 0, 0.0, 0.0, J_star)
         steps = self.targets(t, x, indices, default, k_max)
         k_top = min(k_max, len(steps))
         dyn = planner_for(self.scenario).dynamics(t)
         tol = 1e-9 * max(1.0, abs(bound))
         # sequence targets first: accepted at once when they earn k_max
-        seq, seq_trigger, solves, solve_time, judged = self.sequence_plan(
-            t, x, indices, K, first, k_max, bound, settings, T_max)
+        seq, seq_trigger = self.sequence_plan(t, x, indices, K, first, k_max, bound, settings,
+                                              T_max, search)
         candidates = []
         if seq_trigger is not None and seq_trigger.tau > tau0:
             candidates.append((seq_trigger.tau, -float(seq.cost), k_max, seq, seq_trigger))
         if seq_trigger is not None and seq_trigger.tau >= k_max:
-            return self._chosen(t, candidates[0], bound, solves, solve_time, judged, J_star)
+            return self._chosen(t, candidates[0], bound, search, J_star)
 
         def attempt(k: int):
-            nonlocal solves, solve_time
             choices = [first]
             for step in steps[:k]:
                 for disjunction in step:
@@ -258,8 +335,7 @@ class IntervalPlanner:
                                     for row in target_rows(dyn, x, j, [S])])
             result = plan(self.scenario, t, x, indices, K, first_input_choices=choices,
                           settings=settings)
-            solves += 1
-            solve_time += result.solve_time
+            search.solved(result)
             ok = (result.feasible and satisfies(result.inputs[0], first)
                   and result.cost <= bound + tol)
             return result if ok else None
@@ -279,22 +355,19 @@ class IntervalPlanner:
                         hi = mid - 1
         if found is not None:
             inputs = np.asarray(found.inputs, dtype=float)[:T - t]
-            start = time.perf_counter()
-            judged_result = trigger_time(t, x, indices, inputs, self.context, T_max, T)
-            judged += time.perf_counter() - start
+            judged_result = self.judge(t, x, indices, inputs, T_max, search)
             if judged_result.tau > tau0:
                 candidates.append((judged_result.tau, -float(found.cost), found_k, found,
                                    judged_result))
         if not candidates:
-            return IntervalChoice(False, None, None, tau0, J_star, bound, solves, solve_time,
-                                  judged, J_star)
-        return self._chosen(t, max(candidates, key=lambda c: c[:2]), bound, solves, solve_time,
-                            judged, J_star)
+            return IntervalChoice(False, None, None, tau0, J_star, bound, search.solves,
+                                  search.solve_time, search.judge_time, J_star)
+        return self._chosen(t, max(candidates, key=lambda c: c[:2]), bound, search, J_star)
 
-    def _chosen(self, t: int, candidate, bound: float, solves: int, solve_time: float,
-                judged: float, J_star: float) -> IntervalChoice:
+    def _chosen(self, t: int, candidate, bound: float, search: _Search,
+                J_star: float) -> IntervalChoice:
         """The accepted :class:`IntervalChoice` of a candidate ``(τ, −cost, k, plan, trigger)``."""
         _, _, k, result, trigger = candidate
         inputs = np.asarray(result.inputs, dtype=float)[:self.form.horizon - t]
-        return IntervalChoice(True, inputs, trigger, k, float(result.cost), bound, solves,
-                              solve_time, judged, J_star)
+        return IntervalChoice(True, inputs, trigger, k, float(result.cost), bound, search.solves,
+                              search.solve_time, search.judge_time, J_star)
