@@ -64,6 +64,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from stmpc.control.interval_bound import sequence_targets
+from stmpc.control.interval_screen import IntervalScreen
 from stmpc.control.robust_step import FirstInputRows, satisfies
 from stmpc.geometry import ops
 from stmpc.planning import PlannerSettings, plan
@@ -130,6 +131,18 @@ class _Search:
             self.repeatable = False
 
 
+@dataclass
+class _SequenceCandidate:
+    """A sequence-target plan within budget: its Problem 1 answer, inputs ``(T − t, m)``, its
+    trigger procedure's answer (``None`` until judged) and a bound ``tau_at_most`` on its
+    interval (the interval itself once judged)."""
+
+    result: object
+    inputs: np.ndarray
+    trigger: TriggerResult | None
+    tau_at_most: int
+
+
 class IntervalPlanner:
     """State targets, sequence targets and the search over ``k`` for one scenario and its
     feasible sets."""
@@ -142,6 +155,7 @@ class IntervalPlanner:
         self.sets = feasible_sets
         self.context = context
         self.margin = float(margin)
+        self.screen = IntervalScreen(context)
         self._members: dict[tuple[int, frozenset[int], int], list] = {}
         self._witness: dict[tuple[int, int], list] = {}
         # shared by the forks of a controller (runs from the same x0 repeat their first
@@ -217,14 +231,22 @@ class IntervalPlanner:
         return out
 
     # ----------------------------------------------------------------- judging a candidate
+    @staticmethod
+    def known(inputs: np.ndarray, search: _Search) -> TriggerResult | None:
+        """The answer of a judged plan whose inputs equal ``inputs`` exactly, or ``None``."""
+        for plan_inputs, result in search.judged:
+            if plan_inputs.shape == inputs.shape and np.array_equal(plan_inputs, inputs):
+                search.reused += 1
+                return result
+        return None
+
     def judge(self, t: int, x: np.ndarray, indices: frozenset[int], inputs: np.ndarray,
               T_max: int, search: _Search) -> TriggerResult:
         """The trigger procedure's answer for ``inputs`` ``(T − t, m)``: a judged plan's when
         the inputs equal it exactly (:class:`_Search`), else a new one (timed, remembered)."""
-        for known, result in search.judged:
-            if known.shape == inputs.shape and np.array_equal(known, inputs):
-                search.reused += 1
-                return result
+        result = self.known(inputs, search)
+        if result is not None:
+            return result
         start = time.perf_counter()
         result = trigger_time(t, x, indices, inputs, self.context, T_max, self.form.horizon)
         search.judge_time += time.perf_counter() - start
@@ -234,14 +256,17 @@ class IntervalPlanner:
     # ----------------------------------------------------------------- sequence targets
     def sequence_plan(self, t: int, x: np.ndarray, indices: frozenset[int], K: float,
                       first: FirstInputRows, k: int, bound: float, settings: PlannerSettings,
-                      T_max: int, search: _Search):
+                      T_max: int, search: _Search) -> list[_SequenceCandidate]:
         """Problem 1 with the robust first step and the sequence targets of
         :mod:`stmpc.control.interval_bound` for ``τ ≥ k`` (``W``'s vertices inflated by each
-        of :data:`SEQUENCE_INFLATIONS` in turn), judged by the trigger procedure: the first
-        candidate within ``bound`` whose interval reaches ``k``, else the best one found (or
-        ``None``). Returns ``(result, trigger)``; the work is counted in ``search``."""
+        of :data:`SEQUENCE_INFLATIONS` in turn), each plan within ``bound`` judged by the
+        trigger procedure until one's interval reaches ``k``. A plan the screen
+        (:mod:`stmpc.control.interval_screen`) proves short of ``k`` is not judged yet: its
+        candidate carries the screen's bound on its interval instead, for :meth:`choose` to
+        judge only if it could still win. Returns the candidates in order; the work is counted
+        in ``search``."""
         T = self.form.horizon
-        best = None
+        out: list[_SequenceCandidate] = []
         tol = 1e-9 * max(1.0, abs(bound))
         for inflation in SEQUENCE_INFLATIONS:
             targets = sequence_targets(self.scenario, t, x, indices, k,
@@ -254,14 +279,19 @@ class IntervalPlanner:
                     and result.cost <= bound + tol):
                 break  # a larger inflation only costs more
             inputs = np.asarray(result.inputs, dtype=float)[:T - t]
-            judged = self.judge(t, x, indices, inputs, T_max, search)
-            if best is None or judged.tau > best[1].tau:
-                best = (result, judged)
+            judged = self.known(inputs, search)
+            if judged is None:
+                start = time.perf_counter()
+                unsafe = self.screen.unsafe_step(t, x, indices, inputs, k)
+                search.judge_time += time.perf_counter() - start
+                if unsafe is not None:  # τ ≤ unsafe − 1 < k
+                    out.append(_SequenceCandidate(result, inputs, None, max(1, unsafe - 1)))
+                    continue
+                judged = self.judge(t, x, indices, inputs, T_max, search)
+            out.append(_SequenceCandidate(result, inputs, judged, judged.tau))
             if judged.tau >= k:
                 break
-        if best is None:
-            return None, None
-        return best
+        return out
 
     # ----------------------------------------------------------------- the search over k
     def choose(self, t: int, x: np.ndarray, indices: frozenset[int], K: float,
@@ -319,13 +349,13 @@ class IntervalPlanner:
         dyn = planner_for(self.scenario).dynamics(t)
         tol = 1e-9 * max(1.0, abs(bound))
         # sequence targets first: accepted at once when they earn k_max
-        seq, seq_trigger = self.sequence_plan(t, x, indices, K, first, k_max, bound, settings,
-                                              T_max, search)
-        candidates = []
-        if seq_trigger is not None and seq_trigger.tau > tau0:
-            candidates.append((seq_trigger.tau, -float(seq.cost), k_max, seq, seq_trigger))
-        if seq_trigger is not None and seq_trigger.tau >= k_max:
-            return self._chosen(t, candidates[0], bound, search, J_star)
+        sequence = self.sequence_plan(t, x, indices, K, first, k_max, bound, settings, T_max,
+                                      search)
+        if sequence and sequence[-1].trigger is not None and \
+                sequence[-1].trigger.tau >= k_max:  # the others are shorter: judged or not
+            last = sequence[-1]
+            return self._chosen(t, (last.trigger.tau, -float(last.result.cost), k_max,
+                                    last.result, last.trigger), bound, search, J_star)
 
         def attempt(k: int):
             choices = [first]
@@ -353,12 +383,31 @@ class IntervalPlanner:
                         found, found_k, lo = result, mid, mid + 1
                     else:
                         hi = mid - 1
+        state = None
         if found is not None:
             inputs = np.asarray(found.inputs, dtype=float)[:T - t]
             judged_result = self.judge(t, x, indices, inputs, T_max, search)
             if judged_result.tau > tau0:
-                candidates.append((judged_result.tau, -float(found.cost), found_k, found,
-                                   judged_result))
+                state = (judged_result.tau, -float(found.cost), found_k, found, judged_result)
+        # the sequence candidate: the first with the longest interval, as if every one had
+        # been judged; one the screen bounds at or below τ*, or below the state candidate's
+        # interval, can neither be applied nor change which one is: it is not judged
+        best = None
+        for candidate in sequence:
+            if candidate.trigger is None:
+                if candidate.tau_at_most <= tau0 or (state is not None
+                                                     and candidate.tau_at_most < state[0]):
+                    continue
+                candidate.trigger = self.judge(t, x, indices, candidate.inputs, T_max, search)
+                candidate.tau_at_most = candidate.trigger.tau
+            if best is None or candidate.trigger.tau > best.trigger.tau:
+                best = candidate
+        candidates = []  # the sequence candidate first: it wins a tie
+        if best is not None and best.trigger.tau > tau0:
+            candidates.append((best.trigger.tau, -float(best.result.cost), k_max, best.result,
+                               best.trigger))
+        if state is not None:
+            candidates.append(state)
         if not candidates:
             return IntervalChoice(False, None, None, tau0, J_star, bound, search.solves,
                                   search.solve_time, search.judge_time, J_star)
