@@ -143,6 +143,14 @@ class _SequenceCandidate:
     tau_at_most: int
 
 
+def holds(choices: list[FirstInputRows], inputs: np.ndarray) -> bool:
+    """Whether ``inputs`` ``(T − t, m)`` meet every disjunction of ``choices`` (rows ``G u ≤ g``
+    on the first inputs, :func:`stmpc.planning.plan`'s ``first_input_choices``) exactly."""
+    u = np.asarray(inputs, dtype=float).reshape(-1)
+    return all(any(bool(np.all(G @ u[:G.shape[1]] <= g)) for G, g in disjunction)
+               for disjunction in choices)
+
+
 class IntervalPlanner:
     """State targets, sequence targets and the search over ``k`` for one scenario and its
     feasible sets."""
@@ -248,7 +256,8 @@ class IntervalPlanner:
         if result is not None:
             return result
         start = time.perf_counter()
-        result = trigger_time(t, x, indices, inputs, self.context, T_max, self.form.horizon)
+        result = trigger_time(t, x, indices, inputs, self.context, T_max, self.form.horizon,
+                              top_down=True)
         search.judge_time += time.perf_counter() - start
         search.judged.append((inputs, result))
         return result
@@ -256,15 +265,18 @@ class IntervalPlanner:
     # ----------------------------------------------------------------- sequence targets
     def sequence_plan(self, t: int, x: np.ndarray, indices: frozenset[int], K: float,
                       first: FirstInputRows, k: int, bound: float, settings: PlannerSettings,
-                      T_max: int, search: _Search) -> list[_SequenceCandidate]:
+                      T_max: int, search: _Search, default: np.ndarray | None = None
+                      ) -> list[_SequenceCandidate]:
         """Problem 1 with the robust first step and the sequence targets of
         :mod:`stmpc.control.interval_bound` for ``τ ≥ k`` (``W``'s vertices inflated by each
         of :data:`SEQUENCE_INFLATIONS` in turn), each plan within ``bound`` judged by the
         trigger procedure until one's interval reaches ``k``. A plan the screen
         (:mod:`stmpc.control.interval_screen`) proves short of ``k`` is not judged yet: its
         candidate carries the screen's bound on its interval instead, for :meth:`choose` to
-        judge only if it could still win. Returns the candidates in order; the work is counted
-        in ``search``."""
+        judge only if it could still win. When the ``default`` plan (Problem 1's optimum, its
+        interval below ``k``) meets an inflation's targets it is an optimum of that problem too:
+        that inflation is neither solved nor judged. Returns the candidates in order; the work
+        is counted in ``search``."""
         T = self.form.horizon
         out: list[_SequenceCandidate] = []
         tol = 1e-9 * max(1.0, abs(bound))
@@ -272,6 +284,8 @@ class IntervalPlanner:
             targets = sequence_targets(self.scenario, t, x, indices, k,
                                        sequences=[inflation * v for v in self._vertices],
                                        margin=self.margin, nominal=False)
+            if default is not None and holds(targets.choices(), default):
+                continue  # the default's plan, interval < k: the next inflation
             result = plan(self.scenario, t, x, indices, K,
                           first_input_choices=[first] + targets.choices(), settings=settings)
             search.solved(result)
@@ -350,32 +364,44 @@ class IntervalPlanner:
         tol = 1e-9 * max(1.0, abs(bound))
         # sequence targets first: accepted at once when they earn k_max
         sequence = self.sequence_plan(t, x, indices, K, first, k_max, bound, settings, T_max,
-                                      search)
+                                      search, default)
         if sequence and sequence[-1].trigger is not None and \
                 sequence[-1].trigger.tau >= k_max:  # the others are shorter: judged or not
             last = sequence[-1]
             return self._chosen(t, (last.trigger.tau, -float(last.result.cost), k_max,
                                     last.result, last.trigger), bound, search, J_star)
 
-        def attempt(k: int):
+        def rows(k: int) -> list[FirstInputRows]:
             choices = [first]
             for step in steps[:k]:
                 for disjunction in step:
                     choices.append([row for j, S in disjunction
                                     for row in target_rows(dyn, x, j, [S])])
-            result = plan(self.scenario, t, x, indices, K, first_input_choices=choices,
-                          settings=settings)
+            return choices
+
+        def attempt(k: int, choices: list[FirstInputRows] | None = None):
+            result = plan(self.scenario, t, x, indices, K,
+                          first_input_choices=choices or rows(k), settings=settings)
             search.solved(result)
             ok = (result.feasible and satisfies(result.inputs[0], first)
                   and result.cost <= bound + tol)
             return result if ok else None
 
-        # state targets: k_max first, then bisection for the largest k within budget
+        # state targets: k_max first, then the largest k within budget by bisection (J_k grows
+        # with k, so when the smallest k is out of budget every k is: it is tried first). When
+        # the default plan meets the targets at k_max it is their optimum: no candidate.
         found, found_k = None, 0
-        if k_top > tau0:
-            found, found_k = attempt(k_top), k_top
+        top_rows = rows(k_top) if k_top > tau0 else []
+        if top_rows and not holds(top_rows[1:], default):
+            found, found_k = attempt(k_top, top_rows), k_top
             if found is None:
                 lo, hi = tau0 + 1, k_top - 1
+                if lo < hi:
+                    result = attempt(lo)
+                    if result is None:
+                        hi = lo - 1
+                    else:
+                        found, found_k, lo = result, lo, lo + 1
                 while lo <= hi:
                     mid = (lo + hi + 1) // 2
                     result = attempt(mid)

@@ -100,11 +100,15 @@ def is_determinate(belief: Sequence[Piece], t: int, context: TriggerContext) -> 
 
 
 def trigger_time(t_s: int, x: np.ndarray, indices: frozenset[int], inputs: np.ndarray,
-                 context: TriggerContext, T_max: int, horizon: int) -> TriggerResult:
+                 context: TriggerContext, T_max: int, horizon: int, *,
+                 top_down: bool = False) -> TriggerResult:
     """Proc. 1: the largest ``τ ≤ min(T_max, T − t_s)`` whose predicted belief is safe and
     determinate, with every earlier step safe; ``τ = 1`` when no step qualifies.
 
-    ``inputs`` are the planned ``u*_{t_s:T−1}``, shape ``(T − t_s, m)``.
+    ``inputs`` are the planned ``u*_{t_s:T−1}``, shape ``(T − t_s, m)``. ``top_down``: test
+    determinacy from the last safe step down, stopping at the first determinate one — the
+    same ``τ``, belief and reason with fewer tests; ``indeterminate`` then lists only the
+    steps tested above ``τ``.
     """
     start = time.perf_counter()
     inputs = np.asarray(inputs, dtype=float).reshape(-1, context.B.shape[1])
@@ -128,10 +132,18 @@ def trigger_time(t_s: int, x: np.ndarray, indices: frozenset[int], inputs: np.nd
         if not is_safe(belief, t_s + k, context):
             reason, unsafe_at = "unsafe", k
             break
+        if top_down:
+            continue
         if is_determinate(belief, t_s + k, context):
             tau, chosen = k, belief
         else:
             indeterminate.append(k)
+    if top_down:
+        for k in range(len(beliefs) - (reason == "unsafe"), 0, -1):
+            if is_determinate(beliefs[k - 1], t_s + k, context):
+                tau, chosen = k, beliefs[k - 1]
+                break
+            indeterminate.insert(0, k)
     if tau == 0:
         tau, chosen = 1, beliefs[0]
     return TriggerResult(tau, chosen, reason, unsafe_at, tuple(indeterminate), tuple(beliefs),
