@@ -7,10 +7,10 @@ infeasibility events per cell and mode. Baselines per K: periodic MPC (observe a
 at every instant; recorded with ``T_max = 1``) and the open-loop plan (solve once at t = 0;
 recorded with ``T_max = T``), both with the scenario's robust-first-step setting. The
 interval-aware controller (DESIGN.md §3.10) in the same eight cells, for each budget of
-``--interval`` (default ``0.3:run,1.2:plan``: ε = 0.3 of the run's projected cost, the
-controller's default, and ε = 1.2 of Problem 1's optimum, which admits the two-sample plans
-of ``T_max = 10``): samples per run against the limit ⌈T/T_max⌉ and mean cost against the
-default controller's in the same cell.
+``--interval`` (default ``0.3:run``: ε = 0.3 of the run's projected cost, the controller's
+default; ``--interval 0.3:run,1.2:plan`` adds ε = 1.2 of Problem 1's optimum, which admits the
+two-sample plans of ``T_max = 10``; ``--interval ''`` none): samples per run against the
+limit ⌈T/T_max⌉ and mean cost against the default controller's in the same cell.
 
 τ̄ of a cell is the mean over its runs of each run's mean interval between trigger instants
 (the last interval ending at T).
@@ -45,8 +45,13 @@ CSV_COLUMNS = ("controller", "robust_first_step", "T_max", "K", "runs", "tau_pap
                "mean_interval", "diff_pct", "samples", "mean_cost", "std_cost",
                "satisfaction_rate", "infeasible_events", "runs_with_infeasible", "events")
 
-#: The interval-aware controllers of the table: (budget ε, basis), DESIGN.md §3.10.
-INTERVAL_CONFIGS = ((0.3, "run"), (1.2, "plan"))
+#: The interval-aware controllers of the table by default: (budget ε, basis), DESIGN.md §3.10 —
+#: the controller's default budget (one set of columns keeps the script within 2× of its wall
+#: time without them; :data:`BOTH_INTERVAL_CONFIGS` is ``--interval 0.3:run,1.2:plan``).
+INTERVAL_CONFIGS = ((0.3, "run"),)
+
+#: The default budget and ε = 1.2 of the plan (two samples at ``T_max = 10``).
+BOTH_INTERVAL_CONFIGS = ((0.3, "run"), (1.2, "plan"))
 
 
 def parse_interval(text: str) -> tuple[tuple[float, str], ...]:
@@ -243,7 +248,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--disturbance", choices=("uniform", "vertex", "zero"), default="uniform")
     p.add_argument("--interval", type=parse_interval, default=INTERVAL_CONFIGS,
                    help="interval-aware budgets EPS[:plan|run], comma separated (default "
-                        "0.3:run,1.2:plan; '' for none)")
+                        "0.3:run; 0.3:run,1.2:plan adds the two-sample budget; '' for none)")
     p.add_argument("--out", type=Path, default=ROOT / "results", help="output folder")
     p.add_argument("--resume", action="store_true",
                    help="keep the runs already in <out>/table1_runs.sqlite (default: start "

@@ -67,6 +67,17 @@ def test_table_rows_and_markdown_from_a_hand_made_summary():
     assert "| 0.001 | 20.00 | 0.5000 | 100% | 1.00 | 0.7000 | 100% | 0 / 0 |" in text
 
 
+def test_table1_interval_option_selects_the_column_sets(drone):
+    table1 = load_script("run_table1")
+    assert table1.parse_interval("0.3:run,1.2:plan") == table1.BOTH_INTERVAL_CONFIGS
+    assert table1.parse_interval("0.3:run") == table1.INTERVAL_CONFIGS
+    assert table1.parse_interval("") == ()
+    assert table1.parser().parse_args([]).interval == table1.INTERVAL_CONFIGS
+    modes = {c.key_mode for c in table1.table_sweep(drone, 1, "uniform",
+                                                    interval=table1.BOTH_INTERVAL_CONFIGS).cells}
+    assert {"interval_aware(0.3,run)", "interval_aware(1.2)"} <= modes
+
+
 def test_table1_script_small_run(tmp_path, cache_dir):
     table1 = load_script("run_table1")
     code = table1.main(["--runs", "1", "--workers", "2", "--out", str(tmp_path),
@@ -76,8 +87,7 @@ def test_table1_script_small_run(tmp_path, cache_dir):
         rows = list(csv.DictReader(handle))
     assert len(rows) == 26 + 8 * len(table1.INTERVAL_CONFIGS)
     assert tuple(rows[0]) == table1.CSV_COLUMNS
-    assert {r["controller"] for r in rows[26:]} == {"interval_aware(0.3,run)",
-                                                    "interval_aware(1.2)"}
+    assert {r["controller"] for r in rows[26:]} == {"interval_aware(0.3,run)"}
     periodic = [r for r in rows if r["controller"] == "periodic"]
     assert {float(r["samples"]) for r in periodic} == {20.0}
     text = (tmp_path / "table1.md").read_text()
