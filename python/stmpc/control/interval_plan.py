@@ -143,6 +143,26 @@ class _SequenceCandidate:
     tau_at_most: int
 
 
+def best_sequence(sequence: list[_SequenceCandidate], tau0: int, state_tau: int | None,
+                  judge) -> _SequenceCandidate | None:
+    """The sequence candidate :meth:`IntervalPlanner.choose` compares with the state
+    candidate (interval ``state_tau``, ``None`` without one): the first with the longest
+    interval, as if every one had been judged. One not judged yet (the screen's bound
+    ``tau_at_most`` only) is judged here (``judge(inputs)``) unless its bound is at most ``τ*``
+    or below ``state_tau``: it can then neither be applied nor change which plan is."""
+    best = None
+    for candidate in sequence:
+        if candidate.trigger is None:
+            if candidate.tau_at_most <= tau0 or (state_tau is not None
+                                                 and candidate.tau_at_most < state_tau):
+                continue
+            candidate.trigger = judge(candidate.inputs)
+            candidate.tau_at_most = candidate.trigger.tau
+        if best is None or candidate.trigger.tau > best.trigger.tau:
+            best = candidate
+    return best
+
+
 def holds(choices: list[FirstInputRows], inputs: np.ndarray) -> bool:
     """Whether ``inputs`` ``(T − t, m)`` meet every disjunction of ``choices`` (rows ``G u ≤ g``
     on the first inputs, :func:`stmpc.planning.plan`'s ``first_input_choices``) exactly."""
@@ -415,19 +435,8 @@ class IntervalPlanner:
             judged_result = self.judge(t, x, indices, inputs, T_max, search)
             if judged_result.tau > tau0:
                 state = (judged_result.tau, -float(found.cost), found_k, found, judged_result)
-        # the sequence candidate: the first with the longest interval, as if every one had
-        # been judged; one the screen bounds at or below τ*, or below the state candidate's
-        # interval, can neither be applied nor change which one is: it is not judged
-        best = None
-        for candidate in sequence:
-            if candidate.trigger is None:
-                if candidate.tau_at_most <= tau0 or (state is not None
-                                                     and candidate.tau_at_most < state[0]):
-                    continue
-                candidate.trigger = self.judge(t, x, indices, candidate.inputs, T_max, search)
-                candidate.tau_at_most = candidate.trigger.tau
-            if best is None or candidate.trigger.tau > best.trigger.tau:
-                best = candidate
+        best = best_sequence(sequence, tau0, None if state is None else state[0],
+                             lambda inputs: self.judge(t, x, indices, inputs, T_max, search))
         candidates = []  # the sequence candidate first: it wins a tie
         if best is not None and best.trigger.tau > tau0:
             candidates.append((best.trigger.tau, -float(best.result.cost), k_max, best.result,
