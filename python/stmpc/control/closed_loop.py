@@ -389,12 +389,14 @@ class SelfTriggeredController:
         K = settings.K + TARGET_MARGIN
         steps = self.form.horizon - t
         warm = self._state.last_plan  # the previous plan, shifted, seeds the incumbent
+        self._state.first_rows = None
         if not settings.robust_first_step or self.robust is None or steps == 0:
             result = self._record(t, plan(self.scenario, t, x, indices, K,
                                           settings=self.planner_settings, warm_start=warm))
             return self._usable_inputs(result, steps), result.feasible
         nxt = self.form.update(indices, x, t)
         choices = self.robust.choices(t, x, nxt)
+        self._state.first_rows = choices  # reused by _for_interval
         if choices is None:
             trace.event(t, "robust_step_unavailable",
                         "the next feasible set is empty: the state is outside the sets; "
@@ -483,7 +485,7 @@ class SelfTriggeredController:
         """DESIGN.md §3.10: a plan within ``(1 + interval_budget)·J*`` that earns a longer
         interval than ``tau``, when :class:`IntervalPlanner` finds one; else the default."""
         trace = self._state.trace
-        first = self.robust.choices(t, x, self.form.update(indices, x, t))
+        first = self._state.first_rows  # the robust first step's rows, built by _plan
         default_trigger = self._state.last_trigger
         if first is None or default_trigger is None:
             return planned, tau, belief
@@ -553,6 +555,7 @@ class _RunState:
     next_t: int = 0
     last_trigger: TriggerResult | None = None
     last_plan: PlanResult | None = None
+    first_rows: list | None = None  # the robust first step's rows at the last trigger
     spent: float = 0.0
     nominal: np.ndarray | None = None  # nominal state at next_t (state costs only)
 

@@ -42,6 +42,16 @@ first step (the step's disjunction is always among the constraints, checked agai
 answer), so recursive feasibility (DESIGN.md §3.7) holds as for the default controller; and the
 interval applied is the trigger procedure's. A cost ``J* = 0`` leaves a budget of ``0``.
 
+Less work, the same plans. A candidate whose inputs equal a judged plan's (the default's, when
+the targets do not bind, or an earlier candidate's) takes that plan's answer; a target family
+the default plan already meets is not solved (the default is an optimum of it, and its interval
+is ``τ*``); a sequence-target plan that :mod:`stmpc.control.interval_screen` proves unsafe
+before ``k_max`` is judged only if its bound on the interval could still win
+(:func:`best_sequence`); candidates are judged with the top-down determinacy test; when the
+state targets at ``k_max`` are out of budget the smallest ``k`` is tried before the bisection;
+and the answer at a repeated trigger (every run of a sweep starts from the same ``x0``) is
+remembered (:meth:`IntervalPlanner.choose`).
+
 Alternatives considered. (a) A weighted cost ``J + λ·(samples)`` in one mixed-integer problem:
 the interval is the trigger procedure's output, not a function the solver can see, and ``λ``
 has no unit a user can choose; the budget ``ε`` does. (b) Re-running the trigger procedure on
