@@ -241,7 +241,7 @@ def _largest_scale(H0: np.ndarray, h0: np.ndarray, C: np.ndarray, D: np.ndarray,
         lo[i_M:i_y] = 0.0
     cost = np.zeros(n_var)
     cost[i_M:i_y] = -basis @ np.eye(n).reshape(-1)  # trace
-    res = solve_sparse_lp(cost, M, row_lo, row_hi, lo, hi)
+    res = solve_sparse_lp(cost, M, row_lo, row_hi, lo, hi, scale=False)  # see below
     if not res.ok:
         return None
     x = res.x

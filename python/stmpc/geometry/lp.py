@@ -238,14 +238,18 @@ def maximize_many(
 
 
 def solve_sparse_lp(c: np.ndarray, A, row_lo: np.ndarray, row_hi: np.ndarray,
-                    lo: np.ndarray, hi: np.ndarray, presolve: bool = True) -> LPResult:
+                    lo: np.ndarray, hi: np.ndarray, presolve: bool = True,
+                    scale: bool = True) -> LPResult:
     """``min c·x  s.t.  row_lo ≤ A x ≤ row_hi,  lo ≤ x ≤ hi`` with a sparse ``A``.
 
     ``A`` is anything :func:`scipy.sparse.csr_matrix` accepts, shape ``(m, n)``; the other
     arrays have shapes ``(n,)`` and ``(m,)`` (``±inf``: no bound). For the few large,
     structured LPs of the geometry (thousands of variables, mostly zero coefficients), which
     :func:`solve_lp` would load densely; presolve is on by default here (it pays off at this
-    size). Same statuses and retry policy as :func:`solve_lp`.
+    size). ``scale=False`` turns off the simplex's scaling of rows and columns (HiGHS'
+    ``simplex_scale_strategy = 0``): on the containment LPs of
+    :mod:`stmpc.geometry.inner_preimage` it saves most iterations. Same statuses and retry
+    policy as :func:`solve_lp`.
     """
     from scipy.sparse import csr_matrix
 
@@ -262,6 +266,10 @@ def solve_sparse_lp(c: np.ndarray, A, row_lo: np.ndarray, row_hi: np.ndarray,
     h.clearModel()
     if presolve:
         h.setOptionValue("presolve", "on")
+    if not scale:
+        previous = h.getOptionValue("simplex_scale_strategy")
+        previous = previous[1] if isinstance(previous, tuple) else previous
+        h.setOptionValue("simplex_scale_strategy", 0)
     try:
         loaded = h.addCols(n, c, lo, hi, 0, _EMPTY_INT, _EMPTY_INT, _EMPTY_FLOAT)
         if m and loaded != _local.error:
@@ -276,6 +284,8 @@ def solve_sparse_lp(c: np.ndarray, A, row_lo: np.ndarray, row_hi: np.ndarray,
         x = np.array(h.getSolution().col_value) if status == "optimal" else np.full(n, np.nan)
     finally:
         h.setOptionValue("presolve", "off")
+        if not scale:
+            h.setOptionValue("simplex_scale_strategy", previous)
     value = float(c @ x) if status == "optimal" else \
         {"infeasible": np.inf, "unbounded": -np.inf}.get(status, np.nan)
     return LPResult(status, x, value)  # type: ignore[arg-type]
