@@ -91,6 +91,11 @@ METHOD = "farkas"
 OBJECTIVE = "volume"
 TANGENTS = (0.25, 0.5, 0.7, 0.85, 1.0, 1.2, 1.5, 2.0, 3.0, 5.0)
 
+#: Seconds allowed to the Farkas LP; beyond, the fixed-input template ``Q₀`` is used (sound,
+#: smaller). A safety net: on the 12-state chain the LPs that converge take ≤ 2 s, and the
+#: few that ran 10–90 s all ended in a solve error anyway (then ``Q₀`` too).
+TIME_LIMIT = 5.0
+
 #: Rounds of cutting planes before giving up (then the fixed-input template is used).
 MAX_ROUNDS = 60
 
@@ -241,7 +246,10 @@ def _largest_scale(H0: np.ndarray, h0: np.ndarray, C: np.ndarray, D: np.ndarray,
         lo[i_M:i_y] = 0.0
     cost = np.zeros(n_var)
     cost[i_M:i_y] = -basis @ np.eye(n).reshape(-1)  # trace
-    res = solve_sparse_lp(cost, M, row_lo, row_hi, lo, hi, scale=False)  # see below
+    res = solve_sparse_lp(cost, M, row_lo, row_hi, lo, hi, scale=False,
+                          time_limit=TIME_LIMIT)
+    if not res.ok:  # unscaled is faster but fails more often at 10+ states: once scaled
+        res = solve_sparse_lp(cost, M, row_lo, row_hi, lo, hi, time_limit=TIME_LIMIT)
     if not res.ok:
         return None
     x = res.x

@@ -239,7 +239,7 @@ def maximize_many(
 
 def solve_sparse_lp(c: np.ndarray, A, row_lo: np.ndarray, row_hi: np.ndarray,
                     lo: np.ndarray, hi: np.ndarray, presolve: bool = True,
-                    scale: bool = True) -> LPResult:
+                    scale: bool = True, time_limit: float | None = None) -> LPResult:
     """``min c·x  s.t.  row_lo ≤ A x ≤ row_hi,  lo ≤ x ≤ hi`` with a sparse ``A``.
 
     ``A`` is anything :func:`scipy.sparse.csr_matrix` accepts, shape ``(m, n)``; the other
@@ -248,8 +248,10 @@ def solve_sparse_lp(c: np.ndarray, A, row_lo: np.ndarray, row_hi: np.ndarray,
     :func:`solve_lp` would load densely; presolve is on by default here (it pays off at this
     size). ``scale=False`` turns off the simplex's scaling of rows and columns (HiGHS'
     ``simplex_scale_strategy = 0``): on the containment LPs of
-    :mod:`stmpc.geometry.inner_preimage` it saves most iterations. Same statuses and retry
-    policy as :func:`solve_lp`.
+    :mod:`stmpc.geometry.inner_preimage` it saves most iterations. ``time_limit``: seconds after
+    which HiGHS stops (status ``"error"``; a safety net for LPs that would end in a solve error
+    anyway, since it makes the answer depend on the machine).
+    Same statuses and retry policy as :func:`solve_lp`.
     """
     from scipy.sparse import csr_matrix
 
@@ -270,6 +272,8 @@ def solve_sparse_lp(c: np.ndarray, A, row_lo: np.ndarray, row_hi: np.ndarray,
         previous = h.getOptionValue("simplex_scale_strategy")
         previous = previous[1] if isinstance(previous, tuple) else previous
         h.setOptionValue("simplex_scale_strategy", 0)
+    if time_limit is not None:  # HiGHS compares its limit with the object's cumulative clock
+        h.setOptionValue("time_limit", h.getRunTime() + float(time_limit))
     try:
         loaded = h.addCols(n, c, lo, hi, 0, _EMPTY_INT, _EMPTY_INT, _EMPTY_FLOAT)
         if m and loaded != _local.error:
@@ -286,6 +290,8 @@ def solve_sparse_lp(c: np.ndarray, A, row_lo: np.ndarray, row_hi: np.ndarray,
         h.setOptionValue("presolve", "off")
         if not scale:
             h.setOptionValue("simplex_scale_strategy", previous)
+        if time_limit is not None:
+            h.setOptionValue("time_limit", np.inf)
     value = float(c @ x) if status == "optimal" else \
         {"infeasible": np.inf, "unbounded": -np.inf}.get(status, np.nan)
     return LPResult(status, x, value)  # type: ignore[arg-type]
