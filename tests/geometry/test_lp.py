@@ -188,3 +188,24 @@ def test_lps_run_after_another_highs_user_initialised_the_scheduler():
     model = IncrementalLP(np.array([-1.0, -1.0]), np.zeros(2), np.full(2, 3.0))
     model.add_rows(box.A, box.b)
     assert model.solve().ok
+
+
+def test_sparse_lp_time_limit_counts_from_this_solve_and_is_restored():
+    """HiGHS compares ``time_limit`` with the object's cumulative clock: once the thread's
+    solver has run for longer than the limit, a limited solve must still get its own budget
+    (it did not: every later limited LP ended at once), and the option is restored."""
+    from stmpc.geometry import lp
+
+    h = lp._solver()
+    c, A = np.array([1.0, 1.0]), np.array([[-1.0, 0.0], [0.0, -1.0]])
+    for _ in range(10_000):  # run the thread's solver until its clock passes the limit
+        if h.getRunTime() > 0.2:
+            break
+        lp.solve_sparse_lp(c, A, np.full(2, -np.inf), np.array([-1.0, -2.0]),
+                           np.full(2, -10.0), np.full(2, 10.0))
+    assert h.getRunTime() > 0.2
+    res = lp.solve_sparse_lp(c, A, np.full(2, -np.inf), np.array([-1.0, -2.0]),
+                             np.full(2, -10.0), np.full(2, 10.0), scale=False, time_limit=0.1)
+    assert res.ok and np.allclose(res.x, [1.0, 2.0])
+    limit = h.getOptionValue("time_limit")
+    assert (limit[1] if isinstance(limit, tuple) else limit) == np.inf
