@@ -49,7 +49,9 @@ family of ``scripts/bench.py`` (T = 15), cutting planes against the restricted F
 (``NEIGHBOURS_PER_DIM = 1``): n = 4 3.4 → 1.8 s, n = 6 18.5 → 10.1 s, n = 8 80 → 23 s, the
 share of 20,000 points of ``x0 + [−1.5, 1.5]ⁿ`` inside the sets at ``t = 0`` 0.609 → 0.614
 (n = 4) and 0.475 → 0.478 (n = 6): faster and no smaller. The unrestricted Farkas LP (every
-multiplier) is as large and slower (n = 8: 92 s).
+multiplier) is as large and slower (n = 8: 92 s). Solved without simplex scaling: with HiGHS'
+default scaling a 126-row instance at n = 12 took 80 s and ended not optimal, unscaled 1.0 s
+(:data:`TIME_LIMIT` and one scaled retry cover the LPs that still fail).
 """
 
 from __future__ import annotations
