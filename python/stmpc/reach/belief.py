@@ -135,16 +135,23 @@ def predict(belief: Sequence[Piece], t: int, u: np.ndarray, backend: SetBackend,
         if len(cells) == 1 and cells[0].polytope.n_constraints == 0:
             out.append(Piece(backend.step(piece.polytope, u), cells[0].outcome))
             continue
-        parts = backend.split(piece.polytope, [c.polytope for c in cells])
-        if all(part is None for part in parts):
-            # A piece without interior (a lower-dimensional W): split by nonempty, not by
-            # full-dimensional intersections, so that no reachable state is lost.
-            parts = [None if backend.is_empty(q) else q for q in
-                     (backend.intersection(piece.polytope, c.polytope) for c in cells)]
+        parts = _split(backend, piece.polytope, [c.polytope for c in cells])
         for part, cell in zip(parts, cells, strict=True):
             if part is not None:
                 out.append(Piece(backend.step(part, u), cell.outcome))
     return tuple(out)
+
+
+def _split(backend: SetBackend, piece: HPolytope, cells: list[HPolytope]
+           ) -> list[HPolytope | None]:
+    """``backend.split(piece, cells)``; when no part has interior (a piece without interior, a
+    lower-dimensional ``W``), every nonempty intersection instead — split by nonempty, not by
+    full-dimensional intersections, so that no reachable state is lost."""
+    parts = backend.split(piece, cells)
+    if all(part is None for part in parts):
+        parts = [None if backend.is_empty(q) else q for q in
+                 (backend.intersection(piece, c) for c in cells)]
+    return parts
 
 
 def template_rows(geometry: TaskGeometry, indices: frozenset[int], t: int, W: HPolytope
@@ -186,11 +193,7 @@ def _lazy_parts(piece: Piece, lazy: LazySum, t: int, backend: SetBackend,
         undecided = list(cells)
     if not undecided:  # beyond every cell (within tol of their boundaries): never drop it all
         undecided = list(cells)
-    split = backend.split(piece.polytope, [c.polytope for c in undecided])
-    if all(part is None for part in split):
-        # no interior anywhere (a lower-dimensional W): keep every nonempty intersection
-        split = [None if backend.is_empty(q) else q for q in
-                 (backend.intersection(piece.polytope, c.polytope) for c in undecided)]
+    split = _split(backend, piece.polytope, [c.polytope for c in undecided])
     for part, cell in zip(split, undecided, strict=True):
         if part is not None:
             parts.append((LazySum.of_polytope(part), cell.outcome))

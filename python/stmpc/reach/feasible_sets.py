@@ -345,12 +345,14 @@ def _box_and_points(p: HPolytope, faults: FaultLog, cache: BoxCache | None
 
 
 def _boxes(polytopes: list[HPolytope], faults: FaultLog | None = None,
-           cache: BoxCache | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Bounding boxes ``(lower, upper)``, shape ``(k, n)`` each (cached vertices or LPs); a box
-    whose LPs fail is ``(−∞, +∞)``."""
+           cache: BoxCache | None = None
+           ) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
+    """Bounding boxes ``(lower, upper)``, shape ``(k, n)`` each, and each polytope's box points
+    (:func:`_box_and_points`: cached vertices or LPs); a box whose LPs fail is ``(−∞, +∞)``."""
     faults = FaultLog() if faults is None else faults
     boxes = [_box_and_points(p, faults, cache) for p in polytopes]
-    return np.array([b[0] for b in boxes]), np.array([b[1] for b in boxes])
+    return (np.array([b[0] for b in boxes]), np.array([b[1] for b in boxes]),
+            [b[2] for b in boxes])
 
 
 def keep_largest(polytopes: list[HPolytope], limit: int, faults: FaultLog | None = None,
@@ -362,7 +364,7 @@ def keep_largest(polytopes: list[HPolytope], limit: int, faults: FaultLog | None
     """
     if limit <= 0 or len(polytopes) <= limit:
         return polytopes
-    lower, upper = _boxes(polytopes, faults, cache)
+    lower, upper, _ = _boxes(polytopes, faults, cache)
     volume = np.sum(np.log(np.maximum(upper - lower, 1e-12)), axis=1)
     order = np.sort(np.argsort(-volume, kind="stable")[:limit])
     return [polytopes[i] for i in order]
@@ -398,10 +400,7 @@ def prune_contained(polytopes: list[HPolytope], faults: FaultLog | None = None,
                             lambda: ops.is_subset(polytopes[k], polytopes[j]), lambda: False)
 
     if len(polytopes) > 8:
-        boxes = [_box_and_points(p, faults, cache) for p in polytopes]
-        lower = np.array([b[0] for b in boxes])
-        upper = np.array([b[1] for b in boxes])
-        points = [b[2] for b in boxes]
+        lower, upper, points = _boxes(polytopes, faults, cache)
         slack = 1e-7
         nested = np.all(lower[:, None, :] >= lower[None, :, :] - slack, axis=2) & \
             np.all(upper[:, None, :] <= upper[None, :, :] + slack, axis=2)
