@@ -18,6 +18,16 @@ def same_set(P: HPolytope, Q: HPolytope, tol: float = 1e-7) -> bool:
     return ops.is_subset(P, Q, tol) and ops.is_subset(Q, P, tol)
 
 
+def _assert_qhull_facets(R: HPolytope, P: HPolytope, centre: np.ndarray) -> None:
+    """Every Qhull facet of ``P`` is one row of ``R``, and every row of ``R`` is a facet."""
+    Ah, bh = qhull_hull(qhull_vertices(P, centre))
+    Ah, bh = Ah / np.linalg.norm(Ah, axis=1)[:, None], bh / np.linalg.norm(Ah, axis=1)
+    for a, beta in zip(R.A, R.b, strict=True):
+        assert np.any(np.all(np.abs(Ah - a) < 1e-6, axis=1) & (np.abs(bh - beta) < 1e-6))
+    distinct = {tuple(np.round(np.r_[a, beta], 5)) for a, beta in zip(Ah, bh, strict=True)}
+    assert R.n_constraints == len(distinct)
+
+
 @pytest.mark.parametrize("n", [2, 3, 4, 5])
 @pytest.mark.parametrize("seed", range(4))
 def test_lp_redundancy_keeps_exactly_the_qhull_facets(n, seed):
@@ -27,15 +37,7 @@ def test_lp_redundancy_keeps_exactly_the_qhull_facets(n, seed):
     extra = P.A[:3]
     P = HPolytope(np.vstack([P.A, extra, np.ones(n)]),
                   np.concatenate([P.b, P.b[:3] + 0.5, [1e3]]))
-    R = ops.remove_redundancy(P, method="lp")
-    V = qhull_vertices(P, centre)
-    Ah, bh = qhull_hull(V)
-    Ah, bh = Ah / np.linalg.norm(Ah, axis=1)[:, None], bh / np.linalg.norm(Ah, axis=1)
-    # every Qhull facet is one row of R, and every row of R is a facet
-    for a, beta in zip(R.A, R.b, strict=True):
-        assert np.any(np.all(np.abs(Ah - a) < 1e-6, axis=1) & (np.abs(bh - beta) < 1e-6))
-    distinct = {tuple(np.round(np.r_[a, beta], 5)) for a, beta in zip(Ah, bh, strict=True)}
-    assert R.n_constraints == len(distinct)
+    _assert_qhull_facets(ops.remove_redundancy(P, method="lp"), P, centre)
 
 
 @pytest.mark.parametrize("n", [3, 5])
@@ -62,14 +64,7 @@ def test_lp_redundancy_with_axis_rows_keeps_exactly_the_qhull_facets(n, seed):
     marked = redundancy.box_redundant(A, b)
     assert marked[len(P.b) + 2 * n:len(P.b) + 2 * n + 4].all()  # the loose rows
     assert not marked[len(P.b) + 2 * n + 4:len(P.b) + 2 * n + 6].any()  # the corner cuts
-    R = ops.remove_redundancy(Q, method="lp")
-    V = qhull_vertices(Q, centre)
-    Ah, bh = qhull_hull(V)
-    Ah, bh = Ah / np.linalg.norm(Ah, axis=1)[:, None], bh / np.linalg.norm(Ah, axis=1)
-    for a, beta in zip(R.A, R.b, strict=True):
-        assert np.any(np.all(np.abs(Ah - a) < 1e-6, axis=1) & (np.abs(bh - beta) < 1e-6))
-    distinct = {tuple(np.round(np.r_[a, beta], 5)) for a, beta in zip(Ah, bh, strict=True)}
-    assert R.n_constraints == len(distinct)
+    _assert_qhull_facets(ops.remove_redundancy(Q, method="lp"), Q, centre)
 
 
 def test_subset_skips_shared_rows_and_still_decides_exactly():

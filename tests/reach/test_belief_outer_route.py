@@ -149,12 +149,19 @@ def test_cut_parts_keep_the_exact_support_of_their_base():
     np.testing.assert_allclose(lazy.support(D), ops.support(exact, D), atol=1e-8)
 
 
-def test_single_member_containment_is_exact():
+def _three_step_zonotope() -> tuple[np.ndarray, HPolytope, LazySum]:
+    """``(A, W, L)``: the 6-state chain, a box ``W`` and the belief three steps from the
+    origin with zero inputs (a 6-D zonotope)."""
     A, _ = mass_chain(3)
     W = HPolytope.box(-0.1 * np.ones(6), 0.1 * np.ones(6))
     lazy = LazySum.point(np.zeros(6))
     for _ in range(3):
         lazy = lazy.step(A, np.zeros(6), Disturbance.of(W))
+    return A, W, lazy
+
+
+def test_single_member_containment_is_exact():
+    A, W, lazy = _three_step_zonotope()
     h = lazy.support(np.vstack([np.eye(6), -np.eye(6)]))
     # the tight bounding box contains it; pushing any one face in by 1e-6 does not
     tight = HPolytope(np.vstack([np.eye(6), -np.eye(6)]), h)
@@ -205,11 +212,7 @@ def test_exact_route_unchanged_on_the_drone(monkeypatch):
 def test_union_cover_of_a_lazy_piece():
     # A 6-D zonotope straddling x1 = 0: in neither half-box alone, in their union; with a gap
     # between the halves it is not covered (the support-point probe finds a point in the gap).
-    A, _ = mass_chain(3)
-    W = HPolytope.box(-0.1 * np.ones(6), 0.1 * np.ones(6))
-    lazy = LazySum.point(np.zeros(6))
-    for _ in range(3):
-        lazy = lazy.step(A, np.zeros(6), Disturbance.of(W))
+    A, W, lazy = _three_step_zonotope()
     eye = np.vstack([np.eye(6), -np.eye(6)])
     piece = Piece(lazy.template(eye), frozenset(), None, lazy)
     backend = make_backend("python", A, np.zeros((6, 1)), W)
