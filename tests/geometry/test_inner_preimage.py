@@ -118,3 +118,55 @@ def test_an_empty_target_gives_the_empty_set(case):
     S = HPolytope.box(np.zeros(4), np.full(4, 0.01))  # thinner than W: S ⊖ W is empty
     inner = inner_preimage.preimage_inner(S, A, B, U, W)
     assert not ops.has_interior(inner.polytope)
+
+
+@pytest.mark.parametrize("grow", [1e-5, 0.5])
+def test_a_solution_off_by_the_tolerances_is_moved_toward_the_template(case, monkeypatch, grow):
+    """A containment-LP answer whose map is too large (by ``grow``, a few solver tolerances or
+    far off) fails the certificate; the blend with the shrunk template repairs it, and the
+    result still lies in the lifted set (its points have an input)."""
+    S, A, B, U, W = case
+    real = inner_preimage._largest_scale
+    repaired = []
+
+    def too_large(*args, **kwargs):
+        Mmap, y, G, beta, Lam = real(*args, **kwargs)
+        return (1 + grow) * Mmap, y, (1 + grow) * G, beta, Lam
+
+    def spy(found, *args):
+        out = blend(found, *args)
+        repaired.append((found[0], out[0]))
+        return out
+
+    blend = inner_preimage._toward_template
+    monkeypatch.setattr(inner_preimage, "_largest_scale", too_large)
+    monkeypatch.setattr(inner_preimage, "_toward_template", spy)
+    inner = inner_preimage.preimage_inner(S, A, B, U, W)
+    assert len(repaired) == 1  # the answer itself was rejected
+    assert inner.certified
+    off, fixed = repaired[0]
+    assert not np.allclose(off, fixed)
+    pts = _sample(inner.polytope, 100, np.random.default_rng(4))
+    assert all(_in_lifted(x, S, A, B, U, W) for x in pts)
+    honest = inner_preimage.preimage_inner(S, A, B, U, W)  # the blend loses little
+    if grow < 1e-3:
+        lo_r, hi_r = ops.bounding_box(inner.polytope)
+        lo_h, hi_h = ops.bounding_box(honest.polytope)
+        assert np.all(hi_r - lo_r >= 0.99 * (hi_h - lo_h))
+
+
+def test_the_blend_keeps_a_wrong_answer_out_when_the_check_is_skipped(case, monkeypatch):
+    """Without the certificate the too-large map would be accepted and the set would reach
+    outside the lifted set: the sampled check sees it (so the test above can fail)."""
+    S, A, B, U, W = case
+    real = inner_preimage._largest_scale
+
+    def too_large(*args, **kwargs):
+        Mmap, y, G, beta, Lam = real(*args, **kwargs)
+        return 1.5 * Mmap, y, 1.5 * G, beta, Lam
+
+    monkeypatch.setattr(inner_preimage, "_largest_scale", too_large)
+    monkeypatch.setattr(inner_preimage, "_certified", lambda *args: True)
+    inner = inner_preimage.preimage_inner(S, A, B, U, W)
+    pts = _sample(inner.polytope, 100, np.random.default_rng(4))
+    assert not all(_in_lifted(x, S, A, B, U, W) for x in pts)

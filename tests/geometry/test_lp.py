@@ -209,3 +209,18 @@ def test_sparse_lp_time_limit_counts_from_this_solve_and_is_restored():
     assert res.ok and np.allclose(res.x, [1.0, 2.0])
     limit = h.getOptionValue("time_limit")
     assert (limit[1] if isinstance(limit, tuple) else limit) == np.inf
+
+
+def test_sparse_lp_with_dantzig_pricing_has_the_same_optimum_and_restores_the_option():
+    from stmpc.geometry import lp
+
+    rng = np.random.default_rng(3)
+    A = rng.normal(size=(40, 6))
+    b = 1.0 + rng.uniform(size=40)
+    c = rng.normal(size=6)
+    args = (c, A, np.full(40, -np.inf), b, np.full(6, -50.0), np.full(6, 50.0))
+    default = lp.solve_sparse_lp(*args)
+    dantzig = lp.solve_sparse_lp(*args, scale=False, dantzig=True)
+    assert default.ok and dantzig.ok and np.isclose(default.value, dantzig.value, atol=1e-9)
+    pricing = lp._solver().getOptionValue("simplex_dual_edge_weight_strategy")
+    assert (pricing[1] if isinstance(pricing, tuple) else pricing) == -1

@@ -37,8 +37,10 @@ Soundness (direction **inner**): every ``x ∈ Q`` has ``u = u(z) ∈ U`` with
 ``A x + B u ∈ S ⊖ W``, so ``Q ⊆ RPre(S)``. The LPs' solution is not trusted: ``Λ`` is clipped
 to ``≥ 0``, the equality residual ``R = Λ H₀ − C M − D Γ`` is bounded on the bounding box of
 ``Q₀`` (``|R z| ≤ |R| |z|``) and ``Λ h₀ + |R| ρ ≤ d − C y − D β`` is checked in floating
-point (the LPs keep a relative margin :data:`MARGIN` so that it passes); if it fails, ``Q₀``
-itself (exact for ``u*``) is returned. The affine selector is what makes the set smaller than
+point (the LPs keep a relative margin :data:`MARGIN` so that it passes); a solution off by
+the solver's tolerances is first blended with a strictly feasible shrunk template
+(:func:`_toward_template`, everything is linear in the unknowns) and checked again; if that
+fails too, ``Q₀`` itself (exact for ``u*``) is returned. The affine selector is what makes the set smaller than
 the exact pre-image (a piecewise selector would be exact).
 
 Measured (coupled chain, ``n = 4``, ten backward steps from the target box, signed depth of
@@ -51,7 +53,11 @@ share of 20,000 points of ``x0 + [−1.5, 1.5]ⁿ`` inside the sets at ``t = 0``
 (n = 4) and 0.475 → 0.478 (n = 6): faster and no smaller. The unrestricted Farkas LP (every
 multiplier) is as large and slower (n = 8: 92 s). Solved without simplex scaling: with HiGHS'
 default scaling a 126-row instance at n = 12 took 80 s and ended not optimal, unscaled 1.0 s
-(:data:`TIME_LIMIT` and one scaled retry cover the LPs that still fail).
+(:data:`TIME_LIMIT` and one scaled retry cover the LPs that still fail). Priced by Dantzig's
+rule rather than HiGHS' dual steepest edge: at n = 12 every containment LP of the chain ends
+optimal (70 LPs, 39 s in all) where the default stalled on a quarter of them at the time limit
+(205 s, 18 pre-images left at ``Q₀``); the blend then certifies the 18 whose answers missed the
+check by 2–6e-7.
 """
 
 from __future__ import annotations
@@ -151,13 +157,57 @@ def preimage_inner(S: HPolytope, A: np.ndarray, B: np.ndarray, U: HPolytope,
         _largest_scale_by_cuts(H0, h0, C, D, d, centre[:n])
     if found is not None:
         Mmap, y, G, beta, Lam = found
-        if np.linalg.cond(Mmap) < 1e8 and \
-                _certified(H0, h0, C, D, d, Mmap, y, G, beta, Lam, template):
+        box = _box(template)
+        accepted = _certified(H0, h0, C, D, d, Mmap, y, G, beta, Lam, box)
+        if not accepted:  # off by the solver's tolerances: a little toward the template
+            Mmap, y, G, beta, Lam = _toward_template(found, H0, h0, C, D, d, centre[:n],
+                                                     u_star, box)
+            accepted = _certified(H0, h0, C, D, d, Mmap, y, G, beta, Lam, box)
+        if accepted and np.linalg.cond(Mmap) < 1e8:
             # Q = y + M Q0 = {x : H0 M⁻¹ (x − y) ≤ h0}
             rows = np.linalg.solve(Mmap.T, H0.T).T
             scale = float(abs(np.linalg.det(Mmap)) ** (1.0 / n))
             return InnerPreimage(HPolytope(rows, h0 + rows @ y), scale, True)
     return InnerPreimage(template, 1.0, False)
+
+
+#: Shrink of the template about its interior point in the fallback solution that
+#: :func:`_toward_template` blends with (its rows then have a slack of ``SHRINK`` times their
+#: depth).
+SHRINK = 1e-3
+
+
+def _toward_template(found, H0, h0, C, D, d, z_centre, u_star, box):
+    """The LP's solution moved toward a strictly feasible one, by the least amount that the
+    certificate bound allows.
+
+    Every condition of the Farkas system is linear in ``(Λ, M, y, Γ, β)``, and the shrunk
+    template ``z_c + (1 − ε)(Q₀ − z_c)`` with the fixed input (``M₀ = (1 − ε) I``,
+    ``y₀ = ε z_c``, ``Γ₀ = 0``, ``β₀ = u*``, ``Λ₀`` the own row of each target row) satisfies
+    them with a slack ``s₀ > 0`` on every row (``z_c``: an interior point of ``Q₀``, ``u*``
+    interior to ``U``). The bound of :func:`_certified` is convex in the blend, so with the
+    LP's excesses ``e`` (a few 1e-7 from HiGHS' tolerances) the blend
+    ``θ·solution + (1 − θ)·fallback`` with ``θ = min s₀ / (e + s₀)`` over the rows with
+    ``e > 0`` passes — it is checked again by :func:`_certified`, which decides."""
+    Mmap, y, G, beta, Lam = found
+    n = H0.shape[1]
+    r, q = C.shape[0], H0.shape[0]
+    eps = SHRINK
+    M0, y0, G0, beta0 = (1.0 - eps) * np.eye(n), eps * z_centre, np.zeros_like(G), u_star
+    Lam0 = np.zeros((r, q))
+    own = np.linalg.norm(C, axis=1) > 0.0  # target rows: C_i = |C_i| H0_i, row i of Q0
+    Lam0[np.flatnonzero(own), np.flatnonzero(own)] = (1.0 - eps) * np.linalg.norm(C[own], axis=1)
+    lhs1 = _certificate_bound(H0, h0, C, D, Mmap, y, G, beta, Lam, box)
+    lhs0 = _certificate_bound(H0, h0, C, D, M0, y0, G0, beta0, Lam0, box)
+    excess, slack = lhs1 - d, d - lhs0
+    if not (np.all(np.isfinite(excess)) and np.all(slack > 0.0)):
+        return found
+    bad = excess > 0.0
+    theta = float(np.min(slack[bad] / (excess[bad] + slack[bad]))) if bad.any() else 1.0
+    theta *= 1.0 - 1e-9
+    return (theta * Mmap + (1 - theta) * M0, theta * y + (1 - theta) * y0,
+            theta * G + (1 - theta) * G0, theta * beta + (1 - theta) * beta0,
+            theta * Lam + (1 - theta) * Lam0)
 
 
 def _multiplier_support(H0: np.ndarray, C: np.ndarray, neighbours: int) -> np.ndarray:
@@ -248,7 +298,7 @@ def _largest_scale(H0: np.ndarray, h0: np.ndarray, C: np.ndarray, D: np.ndarray,
         lo[i_M:i_y] = 0.0
     cost = np.zeros(n_var)
     cost[i_M:i_y] = -basis @ np.eye(n).reshape(-1)  # trace
-    res = solve_sparse_lp(cost, M, row_lo, row_hi, lo, hi, scale=False,
+    res = solve_sparse_lp(cost, M, row_lo, row_hi, lo, hi, scale=False, dantzig=True,
                           time_limit=TIME_LIMIT)
     if not res.ok:  # unscaled is faster but fails more often at 10+ states: once scaled
         res = solve_sparse_lp(cost, M, row_lo, row_hi, lo, hi, time_limit=TIME_LIMIT)
@@ -370,17 +420,26 @@ def _polish(Lam: np.ndarray, H0: np.ndarray, Wd: np.ndarray) -> np.ndarray:
     return out
 
 
-def _certified(H0, h0, C, D, d, Mmap, y, G, beta, Lam, template: HPolytope) -> bool:
+def _certified(H0, h0, C, D, d, Mmap, y, G, beta, Lam, box) -> bool:
     """The a-posteriori check of the module docstring: for every ``z ∈ Q₀``,
-    ``C (y + M z) + D (Γ z + β) ≤ d``, from ``Λ`` and the box of ``Q₀``."""
-    lower, upper = _box(template)
+    ``C (y + M z) + D (Γ z + β) ≤ d``, from ``Λ`` and the box ``(lower, upper)`` of ``Q₀``
+    (:func:`_box`)."""
+    lhs = _certificate_bound(H0, h0, C, D, Mmap, y, G, beta, Lam, box)
+    return bool(np.all(lhs <= d))
+
+
+def _certificate_bound(H0, h0, C, D, Mmap, y, G, beta, Lam, box) -> np.ndarray:
+    """Per row, an upper bound on ``max_{z ∈ Q₀} C (y + M z) + D (Γ z + β)`` from ``Λ``:
+    ``Λ h₀ + max_{box} (−R z) + C y + D β`` with ``R = Λ H₀ − C M − D Γ`` (``Λ`` clipped at
+    ``0``, ``box = (lower, upper) ⊇ Q₀``); ``+inf`` when the box is not finite."""
+    lower, upper = box
     if not (np.all(np.isfinite(lower)) and np.all(np.isfinite(upper))):
-        return False
+        return np.full(C.shape[0], np.inf)
+    Lam = np.maximum(Lam, 0.0)
     R = Lam @ H0 - C @ Mmap - D @ G
     # max over the box of −R z (the row is (λC + DΓ) z = Λ H0 z − R z)
     worst = np.maximum(-R * lower, -R * upper).sum(axis=1)
-    lhs = Lam @ h0 + worst + C @ y + D @ beta
-    return bool(np.all(lhs <= d))
+    return Lam @ h0 + worst + C @ y + D @ beta
 
 
 def _box(P: HPolytope) -> tuple[np.ndarray, np.ndarray]:

@@ -239,7 +239,8 @@ def maximize_many(
 
 def solve_sparse_lp(c: np.ndarray, A, row_lo: np.ndarray, row_hi: np.ndarray,
                     lo: np.ndarray, hi: np.ndarray, presolve: bool = True,
-                    scale: bool = True, time_limit: float | None = None) -> LPResult:
+                    scale: bool = True, time_limit: float | None = None,
+                    dantzig: bool = False) -> LPResult:
     """``min c·x  s.t.  row_lo ≤ A x ≤ row_hi,  lo ≤ x ≤ hi`` with a sparse ``A``.
 
     ``A`` is anything :func:`scipy.sparse.csr_matrix` accepts, shape ``(m, n)``; the other
@@ -248,7 +249,10 @@ def solve_sparse_lp(c: np.ndarray, A, row_lo: np.ndarray, row_hi: np.ndarray,
     :func:`solve_lp` would load densely; presolve is on by default here (it pays off at this
     size). ``scale=False`` turns off the simplex's scaling of rows and columns (HiGHS'
     ``simplex_scale_strategy = 0``): on the containment LPs of
-    :mod:`stmpc.geometry.inner_preimage` it saves most iterations. ``time_limit``: seconds after
+    :mod:`stmpc.geometry.inner_preimage` it saves most iterations. ``dantzig=True`` prices the
+    dual simplex by Dantzig's rule (``simplex_dual_edge_weight_strategy = 0``) instead of
+    HiGHS' dual steepest edge: on those LPs at 12 states it ends optimal where the default
+    stalls for seconds (``docs/DESIGN.md`` §5a). ``time_limit``: seconds after
     which HiGHS stops (status ``"error"``; a safety net for LPs that would end in a solve error
     anyway, since it makes the answer depend on the machine).
     Same statuses and retry policy as :func:`solve_lp`.
@@ -272,6 +276,10 @@ def solve_sparse_lp(c: np.ndarray, A, row_lo: np.ndarray, row_hi: np.ndarray,
         previous = h.getOptionValue("simplex_scale_strategy")
         previous = previous[1] if isinstance(previous, tuple) else previous
         h.setOptionValue("simplex_scale_strategy", 0)
+    if dantzig:
+        pricing = h.getOptionValue("simplex_dual_edge_weight_strategy")
+        pricing = pricing[1] if isinstance(pricing, tuple) else pricing
+        h.setOptionValue("simplex_dual_edge_weight_strategy", 0)
     if time_limit is not None:  # HiGHS compares its limit with the object's cumulative clock
         h.setOptionValue("time_limit", h.getRunTime() + float(time_limit))
     try:
@@ -290,6 +298,8 @@ def solve_sparse_lp(c: np.ndarray, A, row_lo: np.ndarray, row_hi: np.ndarray,
         h.setOptionValue("presolve", "off")
         if not scale:
             h.setOptionValue("simplex_scale_strategy", previous)
+        if dantzig:
+            h.setOptionValue("simplex_dual_edge_weight_strategy", pricing)
         if time_limit is not None:
             h.setOptionValue("time_limit", np.inf)
     value = float(c @ x) if status == "optimal" else \
