@@ -1,4 +1,5 @@
-"""LP redundancy removal (Clarkson) and product (block) structure, against independent oracles.
+"""LP redundancy removal (DAQP's proposal certified by HiGHS, or Clarkson) and product (block)
+structure, against independent oracles.
 
 The LP route must keep exactly the facets Qhull finds (never drop a facet: that would enlarge the
 set); the block routes must give the same set as the undivided computation.
@@ -10,8 +11,15 @@ import numpy as np
 import pytest
 from geometry_oracle import qhull_hull, qhull_vertices, random_polytope
 
-from stmpc.geometry import ops, product
+from stmpc.geometry import minrep, ops, product, redundancy
 from stmpc.geometry.polytope import HPolytope
+
+
+@pytest.fixture(params=["minrep", "clarkson"])
+def method(request, monkeypatch):
+    """Both ways of finding the rows to drop (:data:`redundancy.METHOD`)."""
+    monkeypatch.setattr(redundancy, "METHOD", request.param)
+    return request.param
 
 
 def same_set(P: HPolytope, Q: HPolytope, tol: float = 1e-7) -> bool:
@@ -30,7 +38,7 @@ def _assert_qhull_facets(R: HPolytope, P: HPolytope, centre: np.ndarray) -> None
 
 @pytest.mark.parametrize("n", [2, 3, 4, 5])
 @pytest.mark.parametrize("seed", range(4))
-def test_lp_redundancy_keeps_exactly_the_qhull_facets(n, seed):
+def test_lp_redundancy_keeps_exactly_the_qhull_facets(n, seed, method):
     rng = np.random.default_rng(seed)
     P, centre, _ = random_polytope(rng, n, m=4 * n)
     # redundant rows: shifted copies of random rows, and a far oblique row
@@ -42,13 +50,11 @@ def test_lp_redundancy_keeps_exactly_the_qhull_facets(n, seed):
 
 @pytest.mark.parametrize("n", [3, 5])
 @pytest.mark.parametrize("seed", range(3))
-def test_lp_redundancy_with_axis_rows_keeps_exactly_the_qhull_facets(n, seed):
+def test_lp_redundancy_with_axis_rows_keeps_exactly_the_qhull_facets(n, seed, method):
     """A box (the state box of a feasible-set member) cut by random rows, with rows redundant
     for the box alone, rows redundant only for the cuts, and cuts just inside a box corner:
     the closed-form box pre-pass (:func:`redundancy.box_redundant`) and Clarkson together keep
     exactly Qhull's facets."""
-    from stmpc.geometry import redundancy
-
     rng = np.random.default_rng(100 + seed)
     eye = np.eye(n)
     P, centre, _ = random_polytope(rng, n, m=3 * n)
@@ -65,6 +71,46 @@ def test_lp_redundancy_with_axis_rows_keeps_exactly_the_qhull_facets(n, seed):
     assert marked[len(P.b) + 2 * n:len(P.b) + 2 * n + 4].all()  # the loose rows
     assert not marked[len(P.b) + 2 * n + 4:len(P.b) + 2 * n + 6].any()  # the corner cuts
     _assert_qhull_facets(ops.remove_redundancy(Q, method="lp"), Q, centre)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_a_wrong_redundancy_proposal_cannot_drop_a_facet(seed, monkeypatch):
+    """DAQP only proposes: a proposal that marks facets as redundant (here every other row)
+    is certified row by row by HiGHS, so the facets stay — and the proposal was wrong, so
+    the certificate is what kept them."""
+    n = 4
+    rng = np.random.default_rng(200 + seed)
+    P, centre, _ = random_polytope(rng, n, m=4 * n)
+    P = HPolytope(np.vstack([P.A, P.A[:3]]), np.concatenate([P.b, P.b[:3] + 0.5]))
+    facets = ops.remove_redundancy(P, method="lp")
+
+    def every_other(A, b):
+        return np.arange(len(b)) % 2 == 0
+
+    monkeypatch.setattr(minrep, "proposed_redundant", every_other)
+    A, b, _ = ops.unit_rows(P)
+    proposed = every_other(A, b)
+    is_facet = np.array([np.any(np.all(np.abs(facets.A - a) < 1e-9, axis=1)) for a in A])
+    assert (proposed & is_facet).any()  # the proposal would drop facets
+    _assert_qhull_facets(ops.remove_redundancy(P, method="lp"), P, centre)
+
+
+def test_without_a_proposal_clarkson_decides(monkeypatch):
+    rng = np.random.default_rng(9)
+    P, centre, _ = random_polytope(rng, 5, m=20)
+    P = HPolytope(np.vstack([P.A, P.A[:3]]), np.concatenate([P.b, P.b[:3] + 0.5]))
+    calls = []
+    monkeypatch.setattr(minrep, "proposed_redundant", lambda A, b: calls.append(1))
+    _assert_qhull_facets(ops.remove_redundancy(P, method="lp"), P, centre)
+    assert calls
+
+
+def test_daqp_proposes_the_redundant_rows_of_a_box():
+    A = np.vstack([np.eye(2), -np.eye(2), [[1.0, 1.0]], [[1.0, 1.0]]]) / np.array(
+        [1, 1, 1, 1, np.sqrt(2), np.sqrt(2)])[:, None]
+    b = np.array([1.0, 1.0, 1.0, 1.0, 5.0, 1.5 / np.sqrt(2)])
+    assert minrep.proposed_redundant(A, b).tolist() == [False] * 4 + [True, False]
+    assert minrep.proposed_redundant(A[:0], b[:0]) is None
 
 
 def test_subset_skips_shared_rows_and_still_decides_exactly():
@@ -85,7 +131,7 @@ def test_subset_skips_shared_rows_and_still_decides_exactly():
 
 
 @pytest.mark.parametrize("seed", range(3))
-def test_lp_redundancy_never_enlarges_the_set_among_nearly_parallel_rows(seed):
+def test_lp_redundancy_never_enlarges_the_set_among_nearly_parallel_rows(seed, method):
     """A row nearly parallel to a facet and tighter than it by ~1e-7 somewhere (within HiGHS'
     tolerance) must not be dropped in favour of the facet: every row dropped is implied by
     the kept ones (checked exactly by the vertices of the result)."""

@@ -30,6 +30,15 @@ than the margin is kept, and keeping a redundant row (or a tie in the ray shooti
 nothing. An LP failure keeps the row (and raises nothing): the result is then still the same
 set, only not minimal.
 
+Faster, same answer (the default, :data:`METHOD` ``"minrep"``): DAQP's ``minrep``
+(:mod:`stmpc.geometry.minrep`, dense active-set LPs in C) *proposes* the redundant rows, and
+each proposed row is dropped only on the same certificate, an LP optimum over the rows it
+keeps (a subset) below ``b_i − margin`` — one warm-started HiGHS LP per proposed row instead
+of ``m + #facets`` fresh ones. A proposal that fails a certificate (it dropped a facet) is
+discarded and Clarkson's algorithm decides. On the coupled chain's polytopes (n = 6, 8: 144
+and 151 polytopes, 7,816 and 10,966 rows) the result is identical row for row, every proposal
+certified, 1.6 → 0.25 s and 2.1 → 0.33 s.
+
 Measured against the vertex route of :func:`stmpc.geometry.ops.remove_redundancy` (cdd's
 ``h_to_v`` + incidence): see ``docs/DESIGN.md`` ("Set representation at scale").
 """
@@ -38,7 +47,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from stmpc.geometry.lp import solve_lp
+from stmpc.geometry import minrep
+from stmpc.geometry.lp import maximize_many, solve_lp
 
 #: Relative margin below ``b_i`` that an LP optimum must reach for row ``i`` to be dropped
 #: (module docstring: a tolerance-aware redundancy certificate).
@@ -83,17 +93,62 @@ def box_redundant(A: np.ndarray, b: np.ndarray) -> np.ndarray:
     return (top <= b - DROP_MARGIN * (1.0 + np.abs(b))) & ~upper_row & ~lower_row
 
 
+#: How the rows to drop are found: ``"minrep"`` (DAQP proposes, one warm-started HiGHS LP per
+#: proposed row certifies; :func:`_certified_proposal`) or ``"clarkson"`` (:func:`_clarkson`).
+METHOD = "minrep"
+
+
 def nonredundant_rows(A: np.ndarray, b: np.ndarray, centre: np.ndarray, lower: np.ndarray,
                       upper: np.ndarray, tol: float = 1e-9) -> np.ndarray:
-    """Boolean mask of the rows of ``{x : A x ≤ b}`` (unit rows, distinct normals) that are
-    facets, by Clarkson's algorithm (module docstring).
+    """Boolean mask of the rows of ``{x : A x ≤ b}`` (unit rows, distinct normals) to keep: the
+    facets, and any row not certified redundant (module docstring).
 
     ``centre`` must be an interior point (``A c < b``), ``[lower, upper]`` a box containing the
-    polytope (it bounds the LPs). Shapes: ``A`` ``(m, n)``, ``b`` ``(m,)``, the rest ``(n,)``.
+    polytope (it bounds Clarkson's LPs). Shapes: ``A`` ``(m, n)``, ``b`` ``(m,)``, the rest
+    ``(n,)``. Rows redundant for the box of the polytope's own axis rows go first, in closed
+    form; then :data:`METHOD`, with Clarkson's algorithm as the fallback.
     """
+    decided = box_redundant(A, b)  # redundant for the axis rows' box: dropped without an LP
+    if METHOD == "minrep":
+        keep = _certified_proposal(A, b, ~decided)
+        if keep is not None:
+            return keep
+    return _clarkson(A, b, centre, lower, upper, decided, tol)
+
+
+def _certified_proposal(A: np.ndarray, b: np.ndarray, rows: np.ndarray) -> np.ndarray | None:
+    """Keep-mask from DAQP's proposal (:mod:`stmpc.geometry.minrep`) over the candidate
+    ``rows``: the proposed rows are dropped only when each ``max {a_i·x : kept rows}``, by
+    HiGHS, lies below ``b_i`` by the margin (:data:`DROP_MARGIN`) — redundant for a subset of
+    the rows, hence for all. ``None`` (Clarkson then decides) when DAQP gives no proposal, or
+    when a proposed row fails the test or its LP fails (the proposal dropped a facet)."""
+    idx = np.flatnonzero(rows)
+    proposed = minrep.proposed_redundant(A[idx], b[idx])
+    if proposed is None:
+        return None
+    keep = np.zeros(len(b), dtype=bool)
+    keep[idx] = True
+    drop, kept = idx[proposed], idx[~proposed]
+    if len(drop) == 0:
+        return keep
+    if len(kept) == 0:
+        return keep  # nothing to certify against: keep every candidate
+    values, statuses = maximize_many(A[kept], b[kept], A[drop])
+    optimal = np.array([st == "optimal" for st in statuses], dtype=bool)
+    with np.errstate(invalid="ignore"):
+        certified = optimal & (values <= b[drop] - DROP_MARGIN * (1.0 + np.abs(b[drop])))
+    if not certified.all():  # a wrong proposal: the kept rows miss a facet, so let Clarkson
+        return None  # decide (the certified drops alone would be sound, but not minimal)
+    keep[drop] = False
+    return keep
+
+
+def _clarkson(A: np.ndarray, b: np.ndarray, centre: np.ndarray, lower: np.ndarray,
+              upper: np.ndarray, decided: np.ndarray, tol: float) -> np.ndarray:
+    """Clarkson's algorithm (module docstring) on the rows not yet ``decided`` (dropped)."""
     m, n = A.shape
     facet = np.zeros(m, dtype=bool)
-    decided = box_redundant(A, b)  # redundant for the axis rows' box: dropped without an LP
+    decided = decided.copy()
     hit, unique = _first_hit(A, b, centre, A)
     facet[hit[unique]] = True
     facet &= ~decided

@@ -1,4 +1,4 @@
-"""The one module that imports DAQP (imported lazily): dense convex QPs for the branch and bound.
+"""The planner's DAQP adapter (imported lazily): dense convex QPs for the branch and bound.
 
 DAQP solves ``min ½ uᵀHu + fᵀu`` s.t. ``blower ≤ [u; A u] ≤ bupper`` with a dual active-set
 method; ``H`` must be positive definite. Exit flag 1 is optimal, negative flags are failures
