@@ -40,8 +40,8 @@ to ``≥ 0``, the equality residual ``R = Λ H₀ − C M − D Γ`` is bounded 
 point (the LPs keep a relative margin :data:`MARGIN` so that it passes); a solution off by
 the solver's tolerances is first blended with a strictly feasible shrunk template
 (:func:`_toward_template`, everything is linear in the unknowns) and checked again; if that
-fails too, ``Q₀`` itself (exact for ``u*``) is returned. The affine selector is what makes the set smaller than
-the exact pre-image (a piecewise selector would be exact).
+fails too, ``Q₀`` itself (exact for ``u*``) is returned. The affine selector is what makes
+the set smaller than the exact pre-image (a piecewise selector would be exact).
 
 Measured (coupled chain, ``n = 4``, ten backward steps from the target box, signed depth of
 ``x0 = 0`` in the last set; ``docs/DESIGN.md`` §5a): ``M`` diagonal stagnates at −2.3 (the
