@@ -19,8 +19,8 @@ inside one member of the next set completes the remaining task (closed-loop mean
 DESIGN.md §3.1). Witness instants of U' are never fixed in advance.
 
 Size knobs (both *inner*, so the statement above still holds; ``docs/DESIGN.md``, "Set
-representation at scale"): a pre-image with more than ``MAX_ROWS_PER_DIM · n`` rows is replaced
-by the largest homothet of a greedy template inside it
+representation at scale"): an exact pre-image with more than ``MAX_ROWS_PER_DIM · n`` rows is
+replaced by the largest homothet of a greedy template inside it
 (:func:`stmpc.geometry.approx.inner_reduce`), and at most ``MAX_MEMBERS`` members are kept per
 ``(t, I)`` (the largest by bounding-box volume, :func:`keep_largest`). Neither acts on the drone
 or the planar scenario; ``stats`` reports how often they acted and the smallest shrink factor.
@@ -55,12 +55,14 @@ CACHE_FORMAT = 1
 #: Version of :func:`compute_feasible_sets`' output, part of the cache file name: bump it whenever
 #: a change to the recursion changes the sets it returns, so that no entry computed by an older
 #: version is loaded.
-SETS_ALGORITHM = 4
+SETS_ALGORITHM = 5
 
 #: Size knob of the feasible sets: a robust pre-image with more than ``MAX_ROWS_PER_DIM · n``
 #: rows is replaced by an inner approximation with at most that many (plus ``2n`` box rows),
 #: :func:`stmpc.geometry.approx.inner_reduce`. Sound (inner, DESIGN.md §3.1); it never acts on
-#: the drone or the planar scenario (at most 12 and 31 rows, against 32 and 64).
+#: the drone or the planar scenario (at most 12 and 31 rows, against 32 and 64). Exact
+#: pre-image route only by default: an inner pre-image has at most the rows of its member
+#: (on the 8-state chain the knob cost ~1 s of 8 for the same sets).
 MAX_ROWS_PER_DIM = 16
 
 #: Second size knob: at most this many members per ``(t, I)`` (the largest by bounding-box
@@ -160,7 +162,8 @@ def compute_feasible_sets(scenario, progress: Callable[[int], None] | None = Non
     """The backward recursion for ``scenario`` (:class:`~stmpc.problem.scenario.Scenario`).
 
     ``progress(t)`` is called after each instant is done (``T`` down to ``0``). ``max_rows``:
-    the size knob (default ``MAX_ROWS_PER_DIM · n``; ``0`` keeps every pre-image exact).
+    the size knob (default ``MAX_ROWS_PER_DIM · n`` on the exact pre-image route, none on the
+    inner one; ``0`` keeps every pre-image as computed).
     ``max_members``: at most this many members per ``(t, I)``, the largest kept
     (:func:`keep_largest`; default :data:`MAX_MEMBERS`, ``0``: no limit). ``inner_route``:
     the pre-image route (default :func:`uses_inner_preimage`; ``False`` forces the exact one).
@@ -175,11 +178,14 @@ def compute_feasible_sets(scenario, progress: Callable[[int], None] | None = Non
     members: dict[tuple[int, frozenset[int]], tuple[HPolytope, ...]] = {}
     preimages: dict[tuple[int, frozenset[int]], list[HPolytope]] = {}
     n_rpre = 0
-    limit = MAX_ROWS_PER_DIM * form.dim if max_rows is None else max_rows
+    inner = uses_inner_preimage(system, U) if inner_route is None else inner_route
+    if max_rows is None:  # the inner pre-image has no more rows than its member: no knob
+        limit = 0 if inner else MAX_ROWS_PER_DIM * form.dim
+    else:
+        limit = max_rows
     member_limit = MAX_MEMBERS if max_members is None else max_members
     reduced: list[float] = []
     faults = FaultLog()
-    inner = uses_inner_preimage(system, U) if inner_route is None else inner_route
     n_uncertified = 0
     by_member: dict[tuple, HPolytope | None] = {}  # pre-images by the member's content
     boxes: BoxCache = {}
