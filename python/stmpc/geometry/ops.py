@@ -271,7 +271,8 @@ def bounding_box(P: HPolytope, tol: float = TOL) -> tuple[np.ndarray, np.ndarray
     return -h[n:], h[:n]
 
 
-def is_subset(inner: HPolytope, outer: HPolytope, tol: float = TOL) -> bool:
+def is_subset(inner: HPolytope, outer: HPolytope, tol: float = TOL, dense: bool = False
+              ) -> bool:
     """``inner ⊆ outer``: ``max_{x ∈ inner} a_i·x ≤ b_i + tol`` for every unit row of ``outer``.
 
     Exact. The empty set is a subset of everything. With vertices of ``inner`` (cached, or
@@ -279,7 +280,9 @@ def is_subset(inner: HPolytope, outer: HPolytope, tol: float = TOL) -> bool:
     ``outer``, stopping at the first row an optimum exceeds (a witness: "not a subset", even if
     a later LP would have failed), skipping the rows ``inner`` has itself (same unit normal,
     offset no larger: they hold on ``inner``). On :class:`SolverError` a safety check must read
-    "not a subset".
+    "not a subset". ``dense=True`` solves the LPs by DAQP first
+    (:func:`stmpc.geometry.dense_lp.maximize_dense`, to ~1e-9; HiGHS when a solve fails): only
+    for decisions whose error costs quality, not soundness (pruning an inner union).
     """
     Ao, bo, outer_empty = unit_rows(outer, tol)
     V = inner.vertices
@@ -305,6 +308,14 @@ def is_subset(inner: HPolytope, outer: HPolytope, tol: float = TOL) -> bool:
         held = np.any(same & (bi[None, :] <= bo[:, None] + tol), axis=1)
         Ao, bo = Ao[~held], bo[~held]
         if Ao.shape[0] == 0:
+            return True
+    if dense and inner.dim > 1:
+        from stmpc.geometry.dense_lp import maximize_dense
+
+        values, _, ok = maximize_dense(inner.A, inner.b, Ao, stop_above=bo + tol)
+        if np.any(ok & (values > bo + tol)):
+            return False
+        if ok.all():
             return True
     values, statuses = maximize_many(inner.A, inner.b, Ao, stop_above=bo + tol)
     if "skipped" in statuses or np.any(values > bo + tol):

@@ -44,7 +44,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from stmpc.errors import SolverError
-from stmpc.geometry import approx, inner_preimage, ops, product
+from stmpc.geometry import approx, dense_lp, inner_preimage, ops, product
 from stmpc.geometry.lp import maximize_many_with_duals
 from stmpc.geometry.polytope import HPolytope
 from stmpc.reach.fault_log import FaultLog
@@ -339,9 +339,11 @@ def _box_and_points(p: HPolytope, faults: FaultLog, cache: BoxCache | None
             if p.dim <= ops.VERTEX_DIM or ops.box_bounds(p) is not None:
                 return (*ops.bounding_box(p), np.zeros((0, n)))  # closed forms, no points
             eye = np.eye(n)
-            values, X, _, ok = maximize_many_with_duals(p.A, p.b, np.vstack([eye, -eye]))
-            if not ok:
-                raise SolverError("bounding-box LP did not end optimal")
+            values, X, ok = dense_lp.maximize_dense(p.A, p.b, np.vstack([eye, -eye]))
+            if not ok.all():  # DAQP failed on one: HiGHS for all
+                values, X, _, good = maximize_many_with_duals(p.A, p.b, np.vstack([eye, -eye]))
+                if not good:
+                    raise SolverError("bounding-box LP did not end optimal")
             return -values[n:], values[:n], X
 
         out = faults.guard("bounding box", "box unknown", extremes, lambda: unknown)
@@ -403,7 +405,8 @@ def prune_contained(polytopes: list[HPolytope], faults: FaultLog | None = None,
         if outside(k, j):
             return False
         return faults.guard("containment", "not contained (both kept)",
-                            lambda: ops.is_subset(polytopes[k], polytopes[j]), lambda: False)
+                            lambda: ops.is_subset(polytopes[k], polytopes[j], dense=True),
+                            lambda: False)
 
     if len(polytopes) > 8:
         lower, upper, points = _boxes(polytopes, faults, cache)

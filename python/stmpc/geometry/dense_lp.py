@@ -1,0 +1,50 @@
+"""Small dense LPs by DAQP, for the decisions of the set code whose errors can only cost
+quality, never soundness (imported lazily; the other LPs stay on HiGHS, :mod:`stmpc.geometry.lp`).
+
+``max_{A x ≤ b} d·x`` as DAQP's ``min ½ xᵀ0x − d·x`` (an LP: DAQP solves it by proximal-point
+iterations of its dual active-set method, in C) costs ~25 µs on the polytopes of the feasible
+sets against ~200–600 µs through HiGHS, whose fixed cost per solve dominates LPs of 8 variables
+and 60 rows; the optima agree to ~1e-9 (``tests/geometry/test_dense_lp.py``).
+
+Used where a wrong answer keeps or drops a member of a union of inner sets: pruning a member
+that another contains (a wrong "contained" drops a member: the union shrinks, still inner) and
+the bounding boxes that rank members and give the pruning's witness points. Everything that
+certifies a set (redundancy drops, the pre-image's certificate, beliefs) stays on HiGHS.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: DAQP's exit flag of an optimal solve.
+OPTIMAL = 1
+
+
+def maximize_dense(A: np.ndarray, b: np.ndarray, directions: np.ndarray,
+                   stop_above: np.ndarray | None = None
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``max_{A x ≤ b} d_k·x`` for every row ``d_k`` of ``directions`` ``(k, n)``; ``A`` ``(m, n)``
+    describes a bounded polytope. Returns the values ``(k,)``, the maximisers ``(k, n)`` and
+    which solves ended optimal ``(k,)`` (elsewhere the value is NaN). With ``stop_above``
+    ``(k,)``, the solves stop after the first optimum above its threshold (the rest NaN, not
+    optimal)."""
+    import daqp
+
+    A = np.ascontiguousarray(A, dtype=float)
+    b = np.ascontiguousarray(b, dtype=float).reshape(-1)
+    D = np.atleast_2d(np.asarray(directions, dtype=float))
+    k, n = D.shape
+    values = np.full(k, np.nan)
+    X = np.full((k, n), np.nan)
+    ok = np.zeros(k, dtype=bool)
+    H = np.zeros((n, n))
+    lower = np.full(b.shape[0], -1e30)
+    sense = np.zeros(b.shape[0], dtype=np.int32)
+    for j in range(k):
+        x, _, flag, _ = daqp.solve(H, np.ascontiguousarray(-D[j]), A, b, lower, sense)
+        if flag != OPTIMAL or not np.all(np.isfinite(x)):
+            continue
+        X[j], values[j], ok[j] = x, float(D[j] @ x), True
+        if stop_above is not None and values[j] > stop_above[j]:
+            break
+    return values, X, ok
