@@ -390,16 +390,15 @@ def prune_contained(polytopes: list[HPolytope], faults: FaultLog | None = None,
     """
     faults = FaultLog() if faults is None else faults
     points: list[np.ndarray] = []
+    margins = [WITNESS_MARGIN * (1.0 + np.abs(q.b)) * np.maximum(np.linalg.norm(q.A, axis=1), 1.0)
+               for q in polytopes]
 
     def outside(k: int, j: int) -> bool:
         """A box point of polytope ``k`` lies outside polytope ``j``: ``k ⊄ j``."""
         q = polytopes[j]
         if not len(points[k]) or not q.n_constraints:
             return False
-        slack = points[k] @ q.A.T - q.b
-        scale = WITNESS_MARGIN * (1.0 + np.abs(q.b)) * np.maximum(
-            np.linalg.norm(q.A, axis=1), 1.0)
-        return bool(np.any(slack > scale))
+        return bool(np.any(points[k] @ q.A.T - q.b > margins[j]))
 
     def subset(k: int, j: int) -> bool:
         if outside(k, j):
