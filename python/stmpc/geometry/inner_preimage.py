@@ -23,7 +23,7 @@ feasible, so ``Q ⊇ Q₀`` (never worse than fixing the input).
 
 Two solvers of that LP (:data:`METHOD`): ``"farkas"`` (default) — one sparse LP over
 ``(Λ, M, y, Γ, β)`` (:func:`_largest_scale`, objective ``trace M``), where row ``i`` of ``L``
-may combine only the :data:`NEIGHBOURS_PER_DIM` · n rows of ``Q₀`` closest in angle to it
+may combine only the few (:data:`NEIGHBOURS_PER_DIM` · n) rows of ``Q₀`` closest in angle to it
 (:func:`_multiplier_support`: fixing the other multipliers at zero only shrinks the LP's
 feasible set, so the result stays sound); ``"cuts"`` — cutting planes
 (:func:`_largest_scale_by_cuts`): a master LP over ``(M, y, Γ, β)`` only, the containment
@@ -108,9 +108,11 @@ TIME_LIMIT = 5.0
 MAX_ROUNDS = 60
 
 #: Multipliers per row of the lifted set in the Farkas LP, per state dimension: row ``i`` may
-#: combine the ``round(NEIGHBOURS_PER_DIM · n)`` rows of ``Q₀`` closest in angle
-#: (:func:`_multiplier_support`; ``0``: all, the full encoding).
-NEIGHBOURS_PER_DIM = 1.0
+#: combine the ``max(2, round(NEIGHBOURS_PER_DIM · n))`` rows of ``Q₀`` closest in angle
+#: (:func:`_multiplier_support`; ``0``: all, the full encoding). ``1/3`` (2 at n = 4, 6; 3 at
+#: n = 8; 4 at n = 12) gives the same optimum as ``1`` on every containment LP of the chain
+#: at n = 8 and 12 (the sum of the traces to 1e-4), 1.5× and 1.7× faster.
+NEIGHBOURS_PER_DIM = 1.0 / 3.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -235,14 +237,14 @@ def _largest_scale(H0: np.ndarray, h0: np.ndarray, C: np.ndarray, D: np.ndarray,
     """``(M, y, Γ, β, Λ)`` maximising ``trace M`` subject to the Farkas conditions of the module
     docstring (one sparse LP), or ``None`` when the LP does not end optimal. ``shape``:
     ``"scale"`` (``M = λ I``), ``"diagonal"`` or ``"full"`` (default :data:`MAP`);
-    ``neighbours``: :func:`_multiplier_support` (default ``round(NEIGHBOURS_PER_DIM · n)``,
-    all when :data:`NEIGHBOURS_PER_DIM` is ``0``)."""
+    ``neighbours``: :func:`_multiplier_support` (default ``max(2, round(NEIGHBOURS_PER_DIM ·
+    n))``, all when :data:`NEIGHBOURS_PER_DIM` is ``0``)."""
     shape = MAP if shape is None else shape
     r, n = C.shape
     q = H0.shape[0]
     m = D.shape[1]
     if neighbours is None:
-        neighbours = max(1, round(NEIGHBOURS_PER_DIM * n)) if NEIGHBOURS_PER_DIM else 0
+        neighbours = max(2, round(NEIGHBOURS_PER_DIM * n)) if NEIGHBOURS_PER_DIM else 0
     K = neighbours
     mask = _multiplier_support(H0, C, K)
     pi, pj = np.nonzero(mask)  # multiplier variables Λ_{pi, pj}
