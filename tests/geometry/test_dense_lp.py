@@ -53,3 +53,40 @@ def test_a_failed_dense_solve_falls_back_to_highs(monkeypatch):
     monkeypatch.setattr(dense_lp, "maximize_dense", failing)
     assert ops.is_subset(P, looser, dense=True)
     assert not ops.is_subset(looser, P, dense=True)
+
+
+@pytest.mark.parametrize("n", [3, 6, 8])
+def test_support_bounds_are_upper_bounds_and_tight(n):
+    """Weak-duality bounds from DAQP's multipliers: never below the true maximum (HiGHS), and
+    within 1e-7 of it; the redundancy certificate relies on the first."""
+    rng = np.random.default_rng(10 + n)
+    P, centre, _ = random_polytope(rng, n, m=6 * n)
+    D = rng.normal(size=(40, n))
+    radius = np.abs(centre) + 1e3
+    bounds, ok = dense_lp.support_bounds(P.A, P.b, D, radius)
+    ref, _ = maximize_many(P.A, P.b, D)
+    assert ok.mean() > 0.9
+    assert np.all(bounds[ok] >= ref[ok] - 1e-9)
+    assert np.all(bounds[ok] <= ref[ok] + 1e-7)
+    assert np.all(np.isinf(bounds[~ok]))
+
+
+def test_a_support_bound_below_the_maximum_would_drop_a_facet(monkeypatch):
+    """If the bounds were below the maxima, proposed rows that are facets would be dropped
+    and the set would grow: the certificate is what keeps them."""
+    from stmpc.geometry import redundancy
+
+    rng = np.random.default_rng(5)
+    P, centre, _ = random_polytope(rng, 6, m=30)
+    P = HPolytope(np.vstack([P.A, P.A[:3]]), np.concatenate([P.b, P.b[:3] + 0.5]))
+    honest = ops.remove_redundancy(P, method="lp")
+
+    def too_small(A, b, D, radius):
+        k = np.atleast_2d(D).shape[0]
+        return np.full(k, -1e9), np.ones(k, dtype=bool)
+
+    monkeypatch.setattr(dense_lp, "support_bounds", too_small)
+    monkeypatch.setattr(redundancy.minrep, "proposed_redundant",
+                        lambda A, b: np.arange(len(b)) % 2 == 0)  # proposes facets too
+    wrong = ops.remove_redundancy(P, method="lp")
+    assert wrong.n_constraints < honest.n_constraints  # facets lost: the set grew

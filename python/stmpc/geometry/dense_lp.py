@@ -48,3 +48,40 @@ def maximize_dense(A: np.ndarray, b: np.ndarray, directions: np.ndarray,
         if stop_above is not None and values[j] > stop_above[j]:
             break
     return values, X, ok
+
+
+def support_bounds(A: np.ndarray, b: np.ndarray, directions: np.ndarray, radius: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """Certified upper bounds on ``max {d_k·x : A x ≤ b, |x| ≤ radius}`` by weak duality.
+
+    For each ``d_k``, DAQP's LP gives the active rows ``S``; ``λ_S`` solves ``λ_S A_S = d_k`` by
+    least squares and, when ``λ_S ≥ 0``, ``d_k·x = λ_S A_S x − r·x ≤ λ_S·b_S + |r|·radius`` for
+    every feasible ``x`` (``r = λ_S A_S − d_k``, the rounding residual): a bound that does not
+    depend on the solver's accuracy, only on ``radius`` bounding the coordinates (``(n,)``).
+    Returns the bounds ``(k,)`` and which are certified ``(k,)`` (elsewhere ``+inf``)."""
+    import daqp
+
+    A = np.ascontiguousarray(A, dtype=float)
+    b = np.ascontiguousarray(b, dtype=float).reshape(-1)
+    D = np.atleast_2d(np.asarray(directions, dtype=float))
+    k, n = D.shape
+    bounds = np.full(k, np.inf)
+    ok = np.zeros(k, dtype=bool)
+    H = np.zeros((n, n))
+    lower = np.full(b.shape[0], -1e30)
+    sense = np.zeros(b.shape[0], dtype=np.int32)
+    for j in range(k):
+        _, _, flag, info = daqp.solve(H, np.ascontiguousarray(-D[j]), A, b, lower, sense)
+        lam = np.asarray(info.get("lam", ())) if isinstance(info, dict) else np.zeros(0)
+        if flag != OPTIMAL or lam.shape != b.shape:
+            continue
+        support = np.flatnonzero(lam > 1e-9 * max(1.0, float(lam.max())))
+        if len(support) == 0:
+            continue
+        sol, *_ = np.linalg.lstsq(A[support].T, D[j], rcond=None)
+        if not np.all(sol >= 0.0):
+            continue
+        residual = sol @ A[support] - D[j]
+        bounds[j] = float(sol @ b[support] + np.abs(residual) @ radius)
+        ok[j] = bool(np.isfinite(bounds[j]))
+    return bounds, ok

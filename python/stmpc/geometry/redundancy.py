@@ -34,10 +34,12 @@ Faster, same answer (the default, :data:`METHOD` ``"minrep"``): DAQP's ``minrep`
 (:mod:`stmpc.geometry.minrep`, dense active-set LPs in C) *proposes* the redundant rows, and
 each proposed row is dropped only on the same certificate, an LP optimum over the rows it
 keeps (a subset) below ``b_i − margin`` — one warm-started HiGHS LP per proposed row instead
-of ``m + #facets`` fresh ones. A proposal that fails a certificate (it dropped a facet) is
+of ``m + #facets`` fresh ones, or none where DAQP's own multipliers already bound the
+maximum by weak duality (:func:`stmpc.geometry.dense_lp.support_bounds`: every proposed row
+on the chain). A proposal that fails a certificate (it dropped a facet) is
 discarded and Clarkson's algorithm decides. On the coupled chain's polytopes (n = 6, 8: 144
 and 151 polytopes, 7,816 and 10,966 rows) the result is identical row for row, every proposal
-certified, 1.6 → 0.25 s and 2.1 → 0.33 s.
+certified, 1.0 → 0.06 s and 1.8 → 0.11 s (0.25 and 0.33 s with HiGHS certifying every row).
 
 Measured against the vertex route of :func:`stmpc.geometry.ops.remove_redundancy` (cdd's
 ``h_to_v`` + incidence): see ``docs/DESIGN.md`` ("Set representation at scale").
@@ -47,7 +49,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from stmpc.geometry import minrep
+from stmpc.geometry import dense_lp, minrep
 from stmpc.geometry.lp import maximize_many, solve_lp
 
 #: Relative margin below ``b_i`` that an LP optimum must reach for row ``i`` to be dropped
@@ -110,18 +112,23 @@ def nonredundant_rows(A: np.ndarray, b: np.ndarray, centre: np.ndarray, lower: n
     """
     decided = box_redundant(A, b)  # redundant for the axis rows' box: dropped without an LP
     if METHOD == "minrep":
-        keep = _certified_proposal(A, b, ~decided)
+        radius = np.maximum(np.abs(lower), np.abs(upper))
+        keep = _certified_proposal(A, b, ~decided, radius)
         if keep is not None:
             return keep
     return _clarkson(A, b, centre, lower, upper, decided, tol)
 
 
-def _certified_proposal(A: np.ndarray, b: np.ndarray, rows: np.ndarray) -> np.ndarray | None:
+def _certified_proposal(A: np.ndarray, b: np.ndarray, rows: np.ndarray, radius: np.ndarray
+                        ) -> np.ndarray | None:
     """Keep-mask from DAQP's proposal (:mod:`stmpc.geometry.minrep`) over the candidate
-    ``rows``: the proposed rows are dropped only when each ``max {a_i·x : kept rows}``, by
-    HiGHS, lies below ``b_i`` by the margin (:data:`DROP_MARGIN`) — redundant for a subset of
-    the rows, hence for all. ``None`` (Clarkson then decides) when DAQP gives no proposal, or
-    when a proposed row fails the test or its LP fails (the proposal dropped a facet)."""
+    ``rows``: the proposed rows are dropped only when each ``max {a_i·x : kept rows}`` lies
+    below ``b_i`` by the margin (:data:`DROP_MARGIN`) — redundant for a subset of the rows,
+    hence for all — bounded above by weak duality from DAQP's multipliers
+    (:func:`stmpc.geometry.dense_lp.support_bounds`, ``radius`` bounding the coordinates of
+    the polytope) or, where those do not certify, by a HiGHS LP. ``None`` (Clarkson then
+    decides) when DAQP gives no proposal, or when a proposed row fails the test or its LP
+    fails (the proposal dropped a facet)."""
     idx = np.flatnonzero(rows)
     proposed = minrep.proposed_redundant(A[idx], b[idx])
     if proposed is None:
@@ -133,10 +140,15 @@ def _certified_proposal(A: np.ndarray, b: np.ndarray, rows: np.ndarray) -> np.nd
         return keep
     if len(kept) == 0:
         return keep  # nothing to certify against: keep every candidate
-    values, statuses = maximize_many(A[kept], b[kept], A[drop])
-    optimal = np.array([st == "optimal" for st in statuses], dtype=bool)
-    with np.errstate(invalid="ignore"):
-        certified = optimal & (values <= b[drop] - DROP_MARGIN * (1.0 + np.abs(b[drop])))
+    limit = b[drop] - DROP_MARGIN * (1.0 + np.abs(b[drop]))
+    bounds, _ = dense_lp.support_bounds(A[kept], b[kept], A[drop], radius)
+    certified = bounds <= limit  # by DAQP's duals (weak duality); the rest by HiGHS
+    rest = np.flatnonzero(~certified)
+    if len(rest):
+        values, statuses = maximize_many(A[kept], b[kept], A[drop[rest]])
+        optimal = np.array([st == "optimal" for st in statuses], dtype=bool)
+        with np.errstate(invalid="ignore"):
+            certified[rest] = optimal & (values <= limit[rest])
     if not certified.all():  # a wrong proposal: the kept rows miss a facet, so let Clarkson
         return None  # decide (the certified drops alone would be sound, but not minimal)
     keep[drop] = False
