@@ -170,3 +170,17 @@ def test_the_blend_keeps_a_wrong_answer_out_when_the_check_is_skipped(case, monk
     inner = inner_preimage.preimage_inner(S, A, B, U, W)
     pts = _sample(inner.polytope, 100, np.random.default_rng(4))
     assert not all(_in_lifted(x, S, A, B, U, W) for x in pts)
+
+
+@pytest.mark.parametrize("n", [4, 8])
+def test_the_certificate_box_contains_the_template(n):
+    """The box the certificate bounds residuals on must be outer: it contains sampled points
+    and maximisers of the template and is at most 1e-5 larger than HiGHS' box."""
+    rng = np.random.default_rng(40 + n)
+    S = _target(n, rng)
+    lower, upper = inner_preimage._box(S)
+    pts = _sample(S, 100, rng)
+    assert np.all(pts >= lower) and np.all(pts <= upper)
+    lo_ref, hi_ref = ops.bounding_box(S)
+    assert np.all(lower <= lo_ref) and np.all(upper >= hi_ref)
+    assert np.allclose(lower, lo_ref, atol=1e-5) and np.allclose(upper, hi_ref, atol=1e-5)

@@ -67,7 +67,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import sparse
 
-from stmpc.geometry import ops
+from stmpc.geometry import dense_lp, ops
 from stmpc.geometry.lp import (
     IncrementalLP,
     maximize_many,
@@ -445,13 +445,24 @@ def _certificate_bound(H0, h0, C, D, Mmap, y, G, beta, Lam, box) -> np.ndarray:
 
 
 def _box(P: HPolytope) -> tuple[np.ndarray, np.ndarray]:
-    """Bounding box of ``P`` by ``2n`` warm-started LPs, padded by a relative 1e-6 (LP optima
-    are rounded); ``±inf`` where an LP fails (then nothing is certified)."""
+    """Bounding box of ``P``, outer: each side a weak-duality bound from DAQP's multipliers
+    (:func:`stmpc.geometry.dense_lp.support_bounds`; the rounding residual bounded with twice
+    DAQP's own box plus one), HiGHS' optimum where that does not certify, padded by a
+    relative 1e-6; ``±inf`` where both fail (then nothing is certified)."""
     n = P.dim
     eye = np.eye(n)
-    values, statuses = maximize_many(P.A, P.b, np.vstack([eye, -eye]))
-    bad = np.array([st != "optimal" for st in statuses])
-    values[bad] = np.inf
+    directions = np.vstack([eye, -eye])
+    approx, _, ok = dense_lp.maximize_dense(P.A, P.b, directions)
+    if ok.all():
+        radius = 2.0 * np.maximum(np.abs(approx[:n]), np.abs(approx[n:])) + 1.0
+        values, ok = dense_lp.support_bounds(P.A, P.b, directions, radius)
+    else:
+        values = np.full(2 * n, np.inf)
+    if not ok.all():
+        rest = np.flatnonzero(~ok)
+        found, statuses = maximize_many(P.A, P.b, directions[rest])
+        found[np.array([st != "optimal" for st in statuses])] = np.inf
+        values[rest] = found
     upper, lower = values[:n], -values[n:]
     pad = 1e-6 * (1.0 + np.maximum(np.abs(lower), np.abs(upper)))
     return lower - pad, upper + pad
