@@ -12,6 +12,7 @@ import numpy as np
 
 from stmpc.errors import SolverError
 from stmpc.planning.daqp_adapter import INFEASIBLE, QPSolution
+from stmpc.planning.vertex_cone import VertexCone, vertex_cone
 
 FEAS_TOL = 1e-9
 """HiGHS primal and dual feasibility tolerances (its defaults, 1e-7, are looser than the
@@ -43,6 +44,10 @@ class RowSwitchedLP:
         self._add_rows(h, A, np.full(A.shape[0], np.inf))
         self._add_rows(h, G, np.asarray(g, dtype=float))
         self._h = h
+        self._c = np.asarray(c, dtype=float)
+        self._lower = np.asarray(lower, dtype=float)
+        self._upper = np.asarray(upper, dtype=float)
+        self._rows = np.vstack([A, G]).astype(float)
         self._current = np.full(A.shape[0], np.inf)
         self._n_out = n_out
         self._n = n
@@ -56,6 +61,28 @@ class RowSwitchedLP:
         starts = np.searchsorted(rows, np.arange(M.shape[0])).astype(np.int32)
         h.addRows(M.shape[0], np.full(M.shape[0], -np.inf), np.minimum(upper, np.inf),
                   cols.size, starts, cols.astype(np.int32), M[rows, cols].astype(float))
+
+    def nonbasic(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(columns, rows)`` outside HiGHS' current basis (the last solve's optimal one);
+        rows index ``A`` then ``G``."""
+        _, basic = self._h.getBasicVariables()
+        basic = np.asarray(basic)
+        cols = np.ones(self._n, dtype=bool)
+        cols[basic[basic >= 0]] = False
+        rows = np.ones(self._rows.shape[0], dtype=bool)
+        rows[-basic[basic < 0] - 1] = False
+        return np.flatnonzero(cols), np.flatnonzero(rows)
+
+    def cone(self, z: np.ndarray, row_upper: np.ndarray,
+             nonbasic: tuple[np.ndarray, np.ndarray]) -> VertexCone | None:
+        """The cone of :mod:`stmpc.planning.vertex_cone` at the optimum ``z`` ``(n,)`` of the
+        solve with ``row_upper`` whose :meth:`nonbasic` was ``nonbasic``; ``None`` when a
+        nonbasic row is switched off or the cone is degenerate."""
+        cols, rows = nonbasic
+        switched = rows[rows < self._n_switched]
+        if not np.all(np.isfinite(row_upper[switched])):
+            return None
+        return vertex_cone(self._c, self._lower, self._upper, self._rows, z, cols, rows)
 
     def solve(self, row_upper: np.ndarray, warm: object = None) -> QPSolution:
         """Solve with ``A z ≤ row_upper`` (``+∞`` switches a row off); ``warm`` is ignored

@@ -26,53 +26,49 @@ Measured against the SCIP path (the big-M MILP of :mod:`stmpc.planning.scip_adap
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from stmpc.planning.bnb import BnbOutcome, _search, cached, remember
-from stmpc.planning.decomposed import BlockQP, components
+from stmpc.planning.bnb import BnbOutcome, _Checker, _distances, cached, remember
+from stmpc.planning.decomposed import components
 from stmpc.planning.highs_adapter import RowSwitchedLP
 from stmpc.planning.instance import Problem1Instance
+from stmpc.planning.vertex_cone import PRUNE_TOL, VertexCone
 
 
 def solve_l1_bnb(inst: Problem1Instance, weights: np.ndarray, *, gap: float = 1e-9,
-                 deadline: float = float("inf")) -> BnbOutcome:
+                 deadline: float = float("inf"), penalties: bool = True) -> BnbOutcome:
     """Minimise ``Σ_i w_i |u_i|`` over Problem 1; ``weights`` ``(m,)`` per input (``≥ 0``).
 
-    The outcome's ``value`` is the cost and ``u`` the inputs ``(N·m,)``.
+    The outcome's ``value`` is the cost and ``u`` the inputs ``(N·m,)``. ``penalties``:
+    prune children by the cone bounds of :mod:`stmpc.planning.vertex_cone` (the answer is
+    the same without them, only slower).
     """
-    d = inst.n_vars
     w = np.tile(np.asarray(weights, dtype=float), inst.steps)
-    lp, norms = _workspace(inst, w)
-    return _search(lp, inst, inst.A, inst.beta, d, gap, deadline, norms, None, bounds=False)
+    nodes, norms = _workspace(inst, w)
+    return _search(nodes, inst, gap, deadline, norms, penalties)
 
 
 _WORKSPACES: dict[int, tuple] = {}  # id(A) -> (weakref to A, entry); dropped with A
 
 
-def _workspace(inst: Problem1Instance, w: np.ndarray
-               ) -> tuple[_SplitLP | BlockQP, np.ndarray]:
-    """The HiGHS model of ``(inst.A, w, box)`` kept while ``inst.A`` lives (the planner's
-    cached rows): building it costs more than a few node LPs, and its last basis warm-starts
-    the next call's root."""
+def _workspace(inst: Problem1Instance, w: np.ndarray) -> tuple[LPNodes, np.ndarray]:
+    """The HiGHS models of ``(inst.A, w, box)`` kept while ``inst.A`` lives (the planner's
+    cached rows): building them costs more than a few node LPs, and their last bases
+    warm-start the next call's root."""
     entry = cached(_WORKSPACES, inst.A)
     if entry is not None:
-        w0, lo0, hi0, lp, norms = entry
+        w0, lo0, hi0, nodes, norms = entry
         if (np.array_equal(w0, w) and np.array_equal(lo0, inst.u_lower)
                 and np.array_equal(hi0, inst.u_upper)):
-            lp.reset_count()
-            return lp, norms
-    groups = components(None, inst.A)
-    lo, hi = inst.u_lower, inst.u_upper
-    if len(groups) > 1:  # one HiGHS model per independent block (stmpc.planning.decomposed)
-        lp = BlockQP(None, inst.A, lo, hi, groups, lambda cols, rows: _build(
-            inst.A[np.ix_(rows, cols)], lo[cols], hi[cols], w[cols]))
-    else:
-        lp = _build(inst.A, lo, hi, w)
+            nodes.solves = 0
+            return nodes, norms
+    nodes = LPNodes(inst.A, inst.u_lower, inst.u_upper, w)
     norms = np.linalg.norm(inst.A, axis=1)  # branch on the farthest disjunction (Euclidean)
-    remember(_WORKSPACES, inst.A, (w.copy(), inst.u_lower.copy(), inst.u_upper.copy(), lp, norms))
-    return lp, norms
+    remember(_WORKSPACES, inst.A, (w.copy(), inst.u_lower.copy(), inst.u_upper.copy(), nodes,
+                                   norms))
+    return nodes, norms
 
 
 def _build(A: np.ndarray, lo: np.ndarray, hi: np.ndarray, w: np.ndarray) -> _SplitLP:
@@ -102,6 +98,7 @@ class _SplitLP:
     def __init__(self, lp: RowSwitchedLP, d: int):
         self._lp = lp
         self._d = d
+        self.z = np.zeros(2 * d)  # the split optimum of the last feasible solve
 
     @property
     def solves(self) -> int:
@@ -113,5 +110,174 @@ class _SplitLP:
     def solve(self, row_upper: np.ndarray, warm: object = None):
         sol = self._lp.solve(row_upper)
         if sol.status == 1:
+            self.z = sol.u
             return replace(sol, u=sol.u[:self._d] - sol.u[self._d:])
         return replace(sol, u=np.zeros(self._d))
+
+    def nonbasic(self) -> tuple[np.ndarray, np.ndarray]:
+        """The last solve's nonbasic ``(columns, rows)`` (:meth:`RowSwitchedLP.nonbasic`)."""
+        return self._lp.nonbasic()
+
+    def cone(self, z: np.ndarray, row_upper: np.ndarray,
+             nonbasic: tuple[np.ndarray, np.ndarray]) -> VertexCone | None:
+        """The cone over ``(u⁺, u⁻)`` at the split optimum ``z`` (:meth:`RowSwitchedLP.cone`);
+        a row ``a·u ≤ β`` is ``[a, −a]·z ≤ β`` there."""
+        return self._lp.cone(z, row_upper, nonbasic)
+
+
+@dataclass
+class _Node:
+    """A solved node: ``value``, ``u`` ``(d,)`` and, per block, what its cone needs (the
+    block's split optimum, its row bounds and nonbasic set); ``cones`` is filled on demand."""
+
+    value: float
+    u: np.ndarray
+    parts: list[tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray]]]
+    cones: list[VertexCone | None] | None = field(default=None)
+
+
+class LPNodes:
+    """The node LPs of the search over the rows ``A`` ``(R, d)``, the box ``[lo, hi]`` and the
+    weights ``w`` ``(d,)``: one HiGHS model per independent block
+    (:func:`stmpc.planning.decomposed.components`), a node infeasible when one block is
+    (tried first where the last infeasible node failed), its value the sum of the blocks'.
+    A row that no input moves goes to the first block. ``solves`` counts nodes."""
+
+    def __init__(self, A: np.ndarray, lo: np.ndarray, hi: np.ndarray, w: np.ndarray):
+        d = A.shape[1]
+        groups = components(None, A)
+        owner = np.zeros(A.shape[0], dtype=np.int64)
+        nonzero = A != 0.0
+        for g, cols in enumerate(groups):
+            owner[nonzero[:, cols].any(axis=1)] = g
+        self._d = d
+        self._owner = owner
+        self._local = np.zeros(A.shape[0], dtype=np.int64)  # a row's index in its block
+        self._blocks = []
+        for g, cols in enumerate(groups):
+            rows = np.flatnonzero(owner == g)
+            self._local[rows] = np.arange(rows.shape[0])
+            sub = A[np.ix_(rows, cols)]
+            self._blocks.append((cols, rows, np.hstack([sub, -sub]),
+                                 _build(sub, lo[cols], hi[cols], w[cols])))
+        self._first = 0
+        self.solves = 0
+
+    @property
+    def n_blocks(self) -> int:
+        """Number of independent blocks."""
+        return len(self._blocks)
+
+    def solve(self, row_upper: np.ndarray) -> _Node | None:
+        """The node with ``A z ≤ row_upper`` (``+∞`` switches a row off); ``None`` when
+        infeasible."""
+        self.solves += 1
+        n = len(self._blocks)
+        u = np.empty(self._d)
+        value = 0.0
+        parts: list = [None] * n
+        for step in range(n):
+            g = (self._first + step) % n
+            cols, rows, _, lp = self._blocks[g]
+            upper = row_upper[rows]
+            sol = lp.solve(upper)
+            if sol.status != 1:
+                self._first = g
+                return None
+            u[cols] = sol.u
+            value += sol.value
+            parts[g] = (lp.z, upper, lp.nonbasic())
+        return _Node(value, u, parts)
+
+    def penalty(self, node: _Node, rows: np.ndarray, beta: np.ndarray) -> float:
+        """A lower bound on ``v_child − node.value`` for the child that adds the rows
+        ``rows`` (indices into ``A``) with bounds ``beta[rows]``: per block the largest cone
+        penalty of its rows (:mod:`stmpc.planning.vertex_cone`), summed over the blocks
+        (independent); ``+∞`` proves the child infeasible."""
+        if node.cones is None:
+            node.cones = [lp.cone(*part) for (_, _, _, lp), part in
+                          zip(self._blocks, node.parts, strict=True)]
+        total = 0.0
+        owner = self._owner[rows]
+        for g in np.unique(owner):
+            cone = node.cones[g]
+            if cone is None:
+                continue
+            mine = rows[owner == g]
+            split = self._blocks[g][2][self._local[mine]]
+            total += cone.penalty(split, beta[mine])
+            if total == np.inf:
+                break
+        return total
+
+
+def _search(nodes: LPNodes, inst: Problem1Instance, gap: float, deadline: float,
+            norms: np.ndarray, penalties: bool) -> BnbOutcome:
+    """Depth-first branch and bound of the module docstring: every child is bounded by the
+    cone penalty of its rows from its parent's basis and solved at once unless the bound
+    prunes it; children are pushed with their LP values, the cheapest popped first."""
+    from stmpc.planning import bnb
+
+    A, beta, d = inst.A, inst.beta, inst.n_vars
+    check = _Checker(inst.tree, A, beta)
+    inf_rows = np.full(A.shape[0], np.inf)
+
+    def cut(best: float) -> float:
+        return best - gap * abs(best) if best < np.inf else np.inf
+
+    mask0 = np.zeros(A.shape[0], dtype=bool)
+    mask0[inst.base_rows] = True
+    root = nodes.solve(np.where(mask0, beta, inf_rows))
+    if root is None:
+        return BnbOutcome("infeasible", np.zeros(d), float("nan"), nodes.solves, float("nan"))
+    best_u, best = None, np.inf
+    limit = np.inf
+    stack = [(root.value, mask0, tuple(inst.tree.root), root)]
+    timed_out = False
+    while stack:
+        if bnb._clock() > deadline:
+            timed_out = True
+            break
+        bound, mask, pending, node = stack.pop()
+        if bound >= limit:
+            continue
+        slack = A @ node.u - beta
+        disj_ok = check.satisfied_slack(slack)
+        open_ = [p for p in pending if not disj_ok[p]]
+        if not open_:
+            if node.value < best:
+                best, best_u = node.value, node.u
+                limit = cut(best)
+            continue
+        _, disj_dist = _distances(check, slack, norms)
+        branch = open_[int(np.argmax(disj_dist[open_]))]
+        rest = tuple(p for p in pending if p != branch)
+        children = []
+        for j in range(check.first[branch], check.first[branch + 1]):
+            rows = check.alt_rows[j]
+            if penalties:
+                low = node.value + nodes.penalty(node, rows, beta)
+                if low == np.inf or low - PRUNE_TOL * max(1.0, abs(low)) >= limit:
+                    continue
+            child_pending = rest + tuple(s for s in check.alt_subs[j] if s not in rest)
+            child_mask = mask.copy()
+            child_mask[rows] = True
+            child = nodes.solve(np.where(child_mask, beta, inf_rows))
+            if child is None or child.value >= limit:
+                continue
+            ok = check.satisfied(child.u)
+            if all(ok[p] for p in child_pending):
+                best, best_u = child.value, child.u
+                limit = cut(best)
+                continue
+            children.append((child.value, child_mask, child_pending, child))
+        children.sort(key=lambda c: -c[0])
+        stack.extend(children)
+    if best_u is None:
+        status = "no_solution" if timed_out else "infeasible"
+        return BnbOutcome(status, np.zeros(d), float("nan"), nodes.solves, float("nan"))
+    if timed_out:
+        low = min([best] + [entry[0] for entry in stack])
+        rel = (best - low) / max(abs(best), 1e-12)
+        return BnbOutcome("time_limit", best_u, best, nodes.solves, rel)
+    return BnbOutcome("optimal", best_u, best, nodes.solves, 0.0)

@@ -1,0 +1,126 @@
+"""Lower bounds on a child LP from its parent's optimal basis, without solving it (the
+Driebeek–Tomlin penalties of one dual simplex step; docs/DESIGN.md, planner, "L1 costs").
+
+Let ``z*`` be an optimal vertex of ``min cᵀz`` s.t. ``lower ≤ z ≤ upper``, ``A z ≤ b``, and
+``N`` its ``n`` nonbasic constraints (a column at one of its bounds, a row at its upper
+bound), linearly independent and tight at ``z*``. Written as ``m_jᵀ(z − z*) ≥ 0`` (``m_j``
+is ``±e_j`` for a column at its lower/upper bound, ``−a_i`` for a row), they give ``M``
+``(n, n)`` and the cone ``z = z* + M⁻¹x``, ``x ≥ 0``; a column's ``x_j`` is at most its
+range ``upper_j − lower_j``. Every point of the LP's feasible set lies in
+
+    K = {z* + M⁻¹x : 0 ≤ x ≤ range}
+
+since every constraint of ``K`` is a constraint of the LP. On ``K`` the objective is
+``v + dᵀx`` with ``d = (M⁻¹)ᵀc ≥ 0`` (the reduced costs: dual feasibility of the optimal
+basis). A child adds a row ``aᵀz ≤ β`` violated by ``δ = aᵀz* − β > 0``; in ``K`` it reads
+``gᵀx ≥ δ`` with ``g = −(M⁻¹)ᵀa``, and the least cost of that on ``K``,
+
+    p(a, β) = min dᵀx  s.t.  gᵀx ≥ δ,  0 ≤ x ≤ range
+
+(a continuous knapsack: fill by increasing ``d_j / g_j`` over ``g_j > 0``; ``+∞`` when
+``Σ_{g_j > 0} g_j·range_j < δ``), bounds the child's optimum: ``v_child ≥ v + p``. A child
+adding several rows is bounded by the largest ``p`` of its rows (each alone relaxes it).
+
+Floating point: ``g_j`` within ``EPS_G`` (relative) of 0 counts as ``EPS_G`` (a cheaper,
+never dearer, move: the bound only weakens), negative reduced costs within ``DUAL_TOL`` are
+taken as 0 and a basis with a larger one gives no cone; the search prunes with a margin
+(:data:`PRUNE_TOL`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+EPS_G = 1e-9
+"""Relative size below which a cone coefficient ``g_j`` is treated as ``EPS_G`` (scaled by
+``‖a‖·max|M⁻¹|``)."""
+
+DUAL_TOL = 1e-6
+"""A reduced cost below ``−DUAL_TOL`` (relative to ``max |c|``) means the basis is not dual
+feasible: no cone."""
+
+PRUNE_TOL = 1e-7
+"""A child is pruned when ``v + p − PRUNE_TOL·max(1, |v + p|)`` reaches the search's limit."""
+
+
+@dataclass(frozen=True)
+class VertexCone:
+    """The cone ``K`` of the module docstring at ``z`` ``(n,)``: ``inv = M⁻¹`` ``(n, n)``
+    (column ``j`` the move of ``x_j``), ``d`` ``(n,)`` the reduced costs (``≥ 0``),
+    ``reach`` ``(n,)`` the ranges of ``x`` (``+∞`` for a row)."""
+
+    z: np.ndarray
+    inv: np.ndarray
+    d: np.ndarray
+    reach: np.ndarray
+
+    def penalty(self, rows: np.ndarray, rhs: np.ndarray) -> float:
+        """``max_r p(rows[r], rhs[r])`` over the rows ``rows`` ``(k, n)`` ``≤ rhs`` ``(k,)``
+        (0 when ``z`` satisfies them all, ``+∞`` when one cannot be met in ``K``)."""
+        delta = rows @ self.z - rhs
+        hit = delta > 0.0
+        if not hit.any():
+            return 0.0
+        rows, delta = rows[hit], delta[hit]
+        g = -(rows @ self.inv)
+        scale = EPS_G * max(1.0, float(np.abs(self.inv).max()))
+        eps = scale * np.maximum(np.abs(rows).sum(axis=1), 1.0)
+        worst = 0.0
+        for gr, dr, e in zip(g, delta, eps, strict=True):
+            worst = max(worst, _knapsack(self.d, np.where(gr > -e, np.maximum(gr, e), gr),
+                                         self.reach, dr))
+            if worst == np.inf:
+                break
+        return worst
+
+
+def _knapsack(d: np.ndarray, g: np.ndarray, reach: np.ndarray, delta: float) -> float:
+    """``min dᵀx`` s.t. ``gᵀx ≥ delta``, ``0 ≤ x ≤ reach`` (``d ≥ 0``, ``delta > 0``): the
+    items with ``g_j > 0`` by increasing ``d_j / g_j``; ``+∞`` when they cannot reach it."""
+    pos = g > 0.0
+    if not pos.any():
+        return np.inf
+    gp, dp, rp = g[pos], d[pos], reach[pos]
+    order = np.argsort(dp / gp, kind="stable")
+    gp, dp, rp = gp[order], dp[order], rp[order]
+    gain = np.cumsum(gp * rp)  # +∞ from the first row (unbounded range) on
+    k = int(np.searchsorted(gain, delta))
+    if k == gain.shape[0]:
+        return np.inf
+    before = float(np.dot(dp[:k], rp[:k])) if k else 0.0
+    left = delta - (float(gain[k - 1]) if k else 0.0)
+    return before + max(left, 0.0) * float(dp[k] / gp[k])
+
+
+def vertex_cone(c: np.ndarray, lower: np.ndarray, upper: np.ndarray, rows: np.ndarray,
+                z: np.ndarray, nonbasic_cols: np.ndarray, nonbasic_rows: np.ndarray
+                ) -> VertexCone | None:
+    """The cone at the vertex ``z`` ``(n,)`` of ``min cᵀz`` over ``[lower, upper]`` and the
+    rows ``rows`` ``(q, n)`` (each ``≤`` its bound), with the nonbasic columns
+    ``nonbasic_cols`` (at the bound nearer ``z``) and the nonbasic rows ``nonbasic_rows``
+    (indices into ``rows``, at their upper bound). ``None`` when they are not ``n``
+    independent constraints or the basis is not dual feasible."""
+    n = z.shape[0]
+    k = nonbasic_cols.shape[0]
+    if k + nonbasic_rows.shape[0] != n:
+        return None
+    M = np.empty((n, n))
+    M[:k] = 0.0
+    at_upper = np.abs(z[nonbasic_cols] - upper[nonbasic_cols]) < np.abs(
+        z[nonbasic_cols] - lower[nonbasic_cols])
+    M[np.arange(k), nonbasic_cols] = np.where(at_upper, -1.0, 1.0)
+    M[k:] = -rows[nonbasic_rows]
+    try:
+        inv = np.linalg.inv(M)
+    except np.linalg.LinAlgError:
+        return None
+    if not np.all(np.isfinite(inv)):
+        return None
+    d = c @ inv
+    if d.size and d.min() < -DUAL_TOL * max(1.0, float(np.abs(c).max())):
+        return None
+    reach = np.full(n, np.inf)
+    reach[:k] = upper[nonbasic_cols] - lower[nonbasic_cols]
+    return VertexCone(z.copy(), inv, np.maximum(d, 0.0), reach)
