@@ -8,6 +8,8 @@ search: its parent or a sibling, which differ from it in a few rows).
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from stmpc.errors import SolverError
@@ -25,10 +27,18 @@ class RowSwitchedLP:
 
     ``A`` ``(R, n)`` (switched by :meth:`solve`), ``G`` ``(q, n)``; the solution's ``u`` is
     the first ``n_out`` entries of ``z``; ``value`` is ``cᵀz``.
+
+    ``lazy``: a row of ``A`` enters the HiGHS model only once an optimum violates it (then
+    stays, switched on and off like the others): each solve is the LP over the rows admitted
+    so far, re-solved (warm) with the switched-on rows its optimum violates added, until it
+    violates none. That LP relaxes the node's, so its infeasibility is the node's, and an
+    optimum that meets every switched-on row is the node's. A HiGHS run costs about in
+    proportion to the rows of its model (planar family, one axis block: 0.09 ms at 60 rows,
+    0.21 ms at 250), and most rows of Problem 1 never bind.
     """
 
     def __init__(self, c: np.ndarray, A: np.ndarray, lower: np.ndarray, upper: np.ndarray,
-                 G: np.ndarray, g: np.ndarray, n_out: int):
+                 G: np.ndarray, g: np.ndarray, n_out: int, lazy: bool = False):
         import highspy
 
         self._hs = highspy
@@ -40,18 +50,22 @@ class RowSwitchedLP:
         n = c.shape[0]
         h.addVars(n, np.asarray(lower, dtype=float), np.asarray(upper, dtype=float))
         h.changeColsCost(n, np.arange(n, dtype=np.int32), np.asarray(c, dtype=float))
-        self._n_switched = A.shape[0]
-        self._add_rows(h, A, np.full(A.shape[0], np.inf))
+        self._A = np.asarray(A, dtype=float)
         self._add_rows(h, G, np.asarray(g, dtype=float))
+        self._n_fixed = G.shape[0]
         self._h = h
         self._c = np.asarray(c, dtype=float)
         self._lower = np.asarray(lower, dtype=float)
         self._upper = np.asarray(upper, dtype=float)
-        self._rows = np.vstack([A, G]).astype(float)
+        self._rows = np.asarray(G, dtype=float).reshape(-1, n)  # the model's rows, in order
+        self._admitted = np.zeros(0, dtype=np.int64)  # model row n_fixed + k is A row [k]
+        self._slot = np.full(A.shape[0], -1, dtype=np.int64)  # A row -> model row (-1: out)
         self._current = np.full(A.shape[0], np.inf)
         self._n_out = n_out
         self._n = n
         self.solves = 0
+        if not lazy:
+            self._admit(np.arange(A.shape[0]), np.full(A.shape[0], np.inf))
 
     @staticmethod
     def _add_rows(h, M: np.ndarray, upper: np.ndarray) -> None:
@@ -62,9 +76,17 @@ class RowSwitchedLP:
         h.addRows(M.shape[0], np.full(M.shape[0], -np.inf), np.minimum(upper, np.inf),
                   cols.size, starts, cols.astype(np.int32), M[rows, cols].astype(float))
 
+    def _admit(self, new: np.ndarray, upper: np.ndarray) -> None:
+        """Add the rows ``new`` of ``A`` to the model with the upper bounds ``upper``."""
+        self._slot[new] = self._n_fixed + self._admitted.shape[0] + np.arange(new.shape[0])
+        self._admitted = np.concatenate([self._admitted, new])
+        self._rows = np.vstack([self._rows, self._A[new]])
+        self._add_rows(self._h, self._A[new], upper)
+        self._current[new] = upper
+
     def nonbasic(self) -> tuple[np.ndarray, np.ndarray]:
-        """``(columns, rows)`` outside HiGHS' current basis (the last solve's optimal one);
-        rows index ``A`` then ``G``."""
+        """``(columns, model rows)`` outside HiGHS' current basis (the last solve's optimal
+        one); model rows are ``G``'s, then the admitted rows of ``A`` in their order."""
         _, basic = self._h.getBasicVariables()
         basic = np.asarray(basic)
         cols = np.ones(self._n, dtype=bool)
@@ -76,10 +98,11 @@ class RowSwitchedLP:
     def cone(self, z: np.ndarray, row_upper: np.ndarray,
              nonbasic: tuple[np.ndarray, np.ndarray]) -> VertexCone | None:
         """The cone of :mod:`stmpc.planning.vertex_cone` at the optimum ``z`` ``(n,)`` of the
-        solve with ``row_upper`` whose :meth:`nonbasic` was ``nonbasic``; ``None`` when a
-        nonbasic row is switched off or the cone is degenerate."""
+        solve with ``row_upper`` whose :meth:`nonbasic` was ``nonbasic`` (rows admitted
+        since come after its rows); ``None`` when a nonbasic row is switched off or the cone
+        is degenerate."""
         cols, rows = nonbasic
-        switched = rows[rows < self._n_switched]
+        switched = self._admitted[rows[rows >= self._n_fixed] - self._n_fixed]
         if not np.all(np.isfinite(row_upper[switched])):
             return None
         return vertex_cone(self._c, self._lower, self._upper, self._rows, z, cols, rows)
@@ -87,32 +110,40 @@ class RowSwitchedLP:
     def solve(self, row_upper: np.ndarray, warm: object = None) -> QPSolution:
         """Solve with ``A z ≤ row_upper`` (``+∞`` switches a row off); ``warm`` is ignored
         (HiGHS starts from its last basis)."""
-        changed = np.flatnonzero(row_upper != self._current)
+        row_upper = np.asarray(row_upper, dtype=float)
+        inside = self._slot >= 0
+        changed = np.flatnonzero(inside & (row_upper != self._current))
         if changed.size:
-            up = row_upper[changed]
-            self._h.changeRowsBounds(changed.size, changed.astype(np.int32),
-                                     np.full(changed.size, -np.inf), np.where(
-                                         np.isfinite(up), up, np.inf))
-            self._current = row_upper.copy()
+            self._h.changeRowsBounds(changed.size, self._slot[changed].astype(np.int32),
+                                     np.full(changed.size, -np.inf), row_upper[changed])
+            self._current[changed] = row_upper[changed]
         self.solves += 1
+        outside = np.flatnonzero(~inside & np.isfinite(row_upper))
+        while True:
+            sol = self._run()
+            if sol.status == 1 and outside.size:
+                viol = self._A[outside] @ sol.u - row_upper[outside] > FEAS_TOL
+            else:
+                viol = np.zeros(outside.shape[0], dtype=bool)
+            if not viol.any():
+                return sol if sol.status != 1 else replace(sol, u=sol.u[:self._n_out])
+            new = outside[viol]
+            self._admit(new, row_upper[new])
+            outside = outside[~viol]
+
+    def _run(self) -> QPSolution:
+        """One HiGHS run on the model as it stands: the whole ``z`` as ``u``."""
         self._h.run()
         status = self._h.getModelStatus()
         ms = self._hs.HighsModelStatus
+        if status not in (ms.kOptimal, ms.kInfeasible):  # once more from scratch
+            self._h.clearSolver()
+            self._h.run()
+            status = self._h.getModelStatus()
         if status == ms.kOptimal:
             z = np.array(self._h.getSolution().col_value)
-            value = float(self._h.getInfo().objective_function_value)
-            return QPSolution(1, z[:self._n_out], value)
+            return QPSolution(1, z, float(self._h.getInfo().objective_function_value))
         if status == ms.kInfeasible:
-            return QPSolution(INFEASIBLE, np.zeros(self._n_out), float("nan"))
-        # anything else: once more from scratch
-        self._h.clearSolver()
-        self._h.run()
-        status = self._h.getModelStatus()
-        if status == ms.kOptimal:
-            z = np.array(self._h.getSolution().col_value)
-            return QPSolution(1, z[:self._n_out],
-                              float(self._h.getInfo().objective_function_value))
-        if status == ms.kInfeasible:
-            return QPSolution(INFEASIBLE, np.zeros(self._n_out), float("nan"))
+            return QPSolution(INFEASIBLE, np.zeros(self._n), float("nan"))
         text = self._h.modelStatusToString(status)
         raise SolverError(f"HiGHS failed on a node LP with status {text}")

@@ -71,9 +71,11 @@ def _workspace(inst: Problem1Instance, w: np.ndarray) -> tuple[LPNodes, np.ndarr
     return nodes, norms
 
 
-def _build(A: np.ndarray, lo: np.ndarray, hi: np.ndarray, w: np.ndarray) -> _SplitLP:
+def _build(A: np.ndarray, lo: np.ndarray, hi: np.ndarray, w: np.ndarray,
+           lazy: bool = True) -> _SplitLP:
     """The node LP of the module docstring over the rows ``A`` ``(R, d)``, the box
-    ``[lo, hi]`` and the weights ``w`` ``(d,)``."""
+    ``[lo, hi]`` and the weights ``w`` ``(d,)``; ``lazy``: rows enter the HiGHS model once
+    violated (:class:`~stmpc.planning.highs_adapter.RowSwitchedLP`)."""
     d = A.shape[1]
     # u = u⁺ − u⁻ with u⁺, u⁻ ≥ 0 and the cost w·(u⁺ + u⁻); a box of U that excludes 0
     # fixes the sign through the bounds of u⁺, u⁻ and the rows u⁺ − u⁻ ∈ [lo, hi]
@@ -89,7 +91,7 @@ def _build(A: np.ndarray, lo: np.ndarray, hi: np.ndarray, w: np.ndarray) -> _Spl
         eye = np.eye(d)[idx]
         G = np.vstack([np.hstack([eye, -eye]), np.hstack([-eye, eye])])
         g = np.concatenate([hi[idx], -lo[idx]])
-    return _SplitLP(RowSwitchedLP(c, A, lower, upper, G, g, 2 * d), d)
+    return _SplitLP(RowSwitchedLP(c, A, lower, upper, G, g, 2 * d, lazy), d)
 
 
 class _SplitLP:
@@ -189,25 +191,27 @@ class LPNodes:
             parts[g] = (lp.z, upper, lp.nonbasic())
         return _Node(value, u, parts)
 
-    def penalty(self, node: _Node, rows: np.ndarray, beta: np.ndarray) -> float:
-        """A lower bound on ``v_child − node.value`` for the child that adds the rows
-        ``rows`` (indices into ``A``) with bounds ``beta[rows]``: per block the largest cone
-        penalty of its rows (:mod:`stmpc.planning.vertex_cone`), summed over the blocks
-        (independent); ``+∞`` proves the child infeasible."""
+    def penalties(self, node: _Node, alternatives: list[np.ndarray], beta: np.ndarray
+                  ) -> np.ndarray:
+        """Lower bounds on ``v_child − node.value`` for the children that add the rows of
+        each alternative (indices into ``A``, bounds ``beta``): per block the largest cone
+        penalty of the alternative's rows there (:mod:`stmpc.planning.vertex_cone`), summed
+        over the blocks (independent); ``+∞`` proves the child infeasible."""
         if node.cones is None:
             node.cones = [lp.cone(*part) for (_, _, _, lp), part in
                           zip(self._blocks, node.parts, strict=True)]
-        total = 0.0
+        rows = np.concatenate(alternatives)
+        alt = np.repeat(np.arange(len(alternatives)), [r.shape[0] for r in alternatives])
         owner = self._owner[rows]
-        for g in np.unique(owner):
-            cone = node.cones[g]
-            if cone is None:
+        total = np.zeros(len(alternatives))
+        for g, cone in enumerate(node.cones):
+            mine = owner == g
+            if cone is None or not mine.any():
                 continue
-            mine = rows[owner == g]
-            split = self._blocks[g][2][self._local[mine]]
-            total += cone.penalty(split, beta[mine])
-            if total == np.inf:
-                break
+            split = self._blocks[g][2][self._local[rows[mine]]]
+            worst = np.zeros(len(alternatives))
+            np.maximum.at(worst, alt[mine], cone.penalties(split, beta[rows[mine]]))
+            total += worst
         return total
 
 
@@ -253,12 +257,14 @@ def _search(nodes: LPNodes, inst: Problem1Instance, gap: float, deadline: float,
         branch = open_[int(np.argmax(disj_dist[open_]))]
         rest = tuple(p for p in pending if p != branch)
         children = []
-        for j in range(check.first[branch], check.first[branch + 1]):
+        alts = range(check.first[branch], check.first[branch + 1])
+        if penalties:
+            low = node.value + nodes.penalties(node, [check.alt_rows[j] for j in alts], beta)
+        for i, j in enumerate(alts):
             rows = check.alt_rows[j]
-            if penalties:
-                low = node.value + nodes.penalty(node, rows, beta)
-                if low == np.inf or low - PRUNE_TOL * max(1.0, abs(low)) >= limit:
-                    continue
+            if penalties and (low[i] == np.inf
+                              or low[i] - PRUNE_TOL * max(1.0, abs(low[i])) >= limit):
+                continue
             child_pending = rest + tuple(s for s in check.alt_subs[j] if s not in rest)
             child_mask = mask.copy()
             child_mask[rows] = True

@@ -59,26 +59,57 @@ class VertexCone:
     def penalty(self, rows: np.ndarray, rhs: np.ndarray) -> float:
         """``max_r p(rows[r], rhs[r])`` over the rows ``rows`` ``(k, n)`` ``≤ rhs`` ``(k,)``
         (0 when ``z`` satisfies them all, ``+∞`` when one cannot be met in ``K``)."""
+        pen = self.penalties(rows, rhs)
+        return float(pen.max()) if pen.size else 0.0
+
+    def penalties(self, rows: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+        """``p(rows[r], rhs[r])`` for each row of ``rows`` ``(k, n)`` (0 for a row ``z``
+        satisfies), shape ``(k,)``: the knapsacks of the module docstring side by side."""
+        out = np.zeros(rows.shape[0])
         delta = rows @ self.z - rhs
-        hit = delta > 0.0
-        if not hit.any():
-            return 0.0
-        rows, delta = rows[hit], delta[hit]
+        hit = np.flatnonzero(delta > 0.0)
+        if hit.size:
+            out[hit] = _knapsacks(self.d, self._coefficients(rows[hit]), self.reach,
+                                  delta[hit])
+        return out
+
+    def _coefficients(self, rows: np.ndarray) -> np.ndarray:
+        """``g = −(M⁻¹)ᵀa`` per row ``(k, n)``, those within ``EPS_G`` of 0 set to it."""
         g = -(rows @ self.inv)
-        scale = EPS_G * max(1.0, float(np.abs(self.inv).max()))
-        eps = scale * np.maximum(np.abs(rows).sum(axis=1), 1.0)
-        worst = 0.0
-        for gr, dr, e in zip(g, delta, eps, strict=True):
-            worst = max(worst, _knapsack(self.d, np.where(gr > -e, np.maximum(gr, e), gr),
-                                         self.reach, dr))
-            if worst == np.inf:
-                break
-        return worst
+        eps = EPS_G * max(1.0, float(np.abs(self.inv).max())) * np.maximum(
+            np.abs(rows).sum(axis=1), 1.0)[:, None]
+        return np.where(g > -eps, np.maximum(g, eps), g)
+
+
+def _knapsacks(d: np.ndarray, g: np.ndarray, reach: np.ndarray, delta: np.ndarray
+               ) -> np.ndarray:
+    """``min dᵀx`` s.t. ``g[r]ᵀx ≥ delta[r]``, ``0 ≤ x ≤ reach`` for each row ``r`` of ``g``
+    ``(k, n)`` (``d ≥ 0``, ``delta > 0``): the items with ``g_j > 0`` by increasing
+    ``d_j / g_j``; ``+∞`` where they cannot reach ``delta[r]``."""
+    pos = g > 0.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(pos, d / np.where(pos, g, 1.0), np.inf)
+    order = np.argsort(ratio, axis=1, kind="stable")
+    gs = np.take_along_axis(np.where(pos, g, 0.0), order, axis=1)
+    ds, rs = d[order], reach[order]
+    finite = np.isfinite(rs)
+    gain = np.where(gs > 0.0, np.where(finite, gs * np.where(finite, rs, 0.0), np.inf), 0.0)
+    cum = np.cumsum(gain, axis=1)
+    cost = np.cumsum(np.where(finite, ds * np.where(finite, rs, 0.0), 0.0), axis=1)
+    reached = cum >= delta[:, None]
+    k = np.argmax(reached, axis=1)
+    idx = np.arange(g.shape[0])
+    prev = k - 1
+    before = np.where(k > 0, cost[idx, np.maximum(prev, 0)], 0.0)
+    left = delta - np.where(k > 0, cum[idx, np.maximum(prev, 0)], 0.0)
+    last = gs[idx, k]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        pen = before + np.maximum(left, 0.0) * ds[idx, k] / np.where(last > 0, last, 1.0)
+    return np.where(reached[:, -1] if g.shape[1] else False, pen, np.inf)
 
 
 def _knapsack(d: np.ndarray, g: np.ndarray, reach: np.ndarray, delta: float) -> float:
-    """``min dᵀx`` s.t. ``gᵀx ≥ delta``, ``0 ≤ x ≤ reach`` (``d ≥ 0``, ``delta > 0``): the
-    items with ``g_j > 0`` by increasing ``d_j / g_j``; ``+∞`` when they cannot reach it."""
+    """One knapsack of :func:`_knapsacks`, item by item (the reference in the tests)."""
     pos = g > 0.0
     if not pos.any():
         return np.inf
