@@ -130,11 +130,13 @@ class _SplitLP:
 @dataclass
 class _Node:
     """A solved node: ``value``, ``u`` ``(d,)`` and, per block, what its cone needs (the
-    block's split optimum, its row bounds and nonbasic set); ``cones`` is filled on demand."""
+    block's split optimum, its row bounds and nonbasic set) and its value (``values``);
+    ``cones`` is filled on demand."""
 
     value: float
     u: np.ndarray
     parts: list[tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray]]]
+    values: np.ndarray
     cones: list[VertexCone | None] | None = field(default=None)
 
 
@@ -170,39 +172,63 @@ class LPNodes:
         """Number of independent blocks."""
         return len(self._blocks)
 
-    def solve(self, row_upper: np.ndarray) -> _Node | None:
+    def owners(self, rows: np.ndarray) -> np.ndarray:
+        """The block of each row of ``A`` in ``rows``."""
+        return self._owner[rows]
+
+    def solve(self, row_upper: np.ndarray, parent: _Node | None = None,
+              changed: np.ndarray | None = None) -> _Node | None:
         """The node with ``A z ≤ row_upper`` (``+∞`` switches a row off); ``None`` when
-        infeasible."""
+        infeasible. With ``parent`` (a node whose rows are a subset of these) and
+        ``changed`` (a flag per block), a block not flagged keeps the parent's solution
+        unsolved: its new rows hold there, so it is still the block's optimum."""
         self.solves += 1
         n = len(self._blocks)
         u = np.empty(self._d)
-        value = 0.0
+        values = np.zeros(n)
         parts: list = [None] * n
         for step in range(n):
             g = (self._first + step) % n
             cols, rows, _, lp = self._blocks[g]
             upper = row_upper[rows]
+            if parent is not None and not changed[g]:
+                z, _, basis = parent.parts[g]
+                u[cols] = parent.u[cols]
+                values[g] = parent.values[g]
+                parts[g] = (z, upper, basis)
+                continue
             sol = lp.solve(upper)
             if sol.status != 1:
                 self._first = g
                 return None
             u[cols] = sol.u
-            value += sol.value
+            values[g] = sol.value
             parts[g] = (lp.z, upper, lp.nonbasic())
-        return _Node(value, u, parts)
+        return _Node(float(values.sum()), u, parts, values)
 
-    def penalties(self, node: _Node, alternatives: list[np.ndarray], beta: np.ndarray
-                  ) -> np.ndarray:
+    def penalties(self, node: _Node, alternatives: list[np.ndarray], beta: np.ndarray,
+                  score: np.ndarray | None = None, keep: int = 0) -> np.ndarray:
         """Lower bounds on ``v_child − node.value`` for the children that add the rows of
         each alternative (indices into ``A``, bounds ``beta``): per block the largest cone
         penalty of the alternative's rows there (:mod:`stmpc.planning.vertex_cone`), summed
-        over the blocks (independent); ``+∞`` proves the child infeasible."""
+        over the blocks (independent); ``+∞`` proves the child infeasible. With ``keep > 0``
+        only the ``keep`` rows of highest ``score`` ``(R,)`` per alternative and block are
+        bounded (fewer rows: a weaker bound, still a bound)."""
         if node.cones is None:
             node.cones = [lp.cone(*part) for (_, _, _, lp), part in
                           zip(self._blocks, node.parts, strict=True)]
         rows = np.concatenate(alternatives)
         alt = np.repeat(np.arange(len(alternatives)), [r.shape[0] for r in alternatives])
         owner = self._owner[rows]
+        if keep:  # the first `keep` rows of each (alternative, block), by decreasing score
+            order = np.lexsort((-score[rows], owner, alt))
+            rows, alt, owner = rows[order], alt[order], owner[order]
+            group = alt * len(self._blocks) + owner
+            start = np.flatnonzero(np.r_[True, group[1:] != group[:-1]])
+            rank = np.arange(rows.shape[0]) - np.repeat(start, np.diff(np.r_[start,
+                                                                              rows.shape[0]]))
+            sel = rank < keep
+            rows, alt, owner = rows[sel], alt[sel], owner[sel]
         total = np.zeros(len(alternatives))
         for g, cone in enumerate(node.cones):
             mine = owner == g
@@ -254,21 +280,35 @@ def _search(nodes: LPNodes, inst: Problem1Instance, gap: float, deadline: float,
                 limit = cut(best)
             continue
         _, disj_dist = _distances(check, slack, norms)
-        branch = open_[int(np.argmax(disj_dist[open_]))]
+        far = open_[int(np.argmax(disj_dist[open_]))]
+        if penalties:  # cone bounds of every alternative of every open disjunction
+            spans = [range(check.first[p], check.first[p + 1]) for p in open_]
+            pen = nodes.penalties(node, [check.alt_rows[j] for r in spans for j in r], beta,
+                                  slack / np.where(norms > 0, norms, 1.0), KEEP)
+            cuts = np.cumsum([0] + [len(r) for r in spans])
+            least = np.array([pen[cuts[i]:cuts[i + 1]].min() for i in range(len(open_))])
+            if _beyond(node.value + least.max(), limit):
+                continue  # some open disjunction costs the incumbent with every alternative
+            top = np.argsort(-least, kind="stable")
+            pick = int(top[0]) if BRANCH == "penalty" else open_.index(far)
+            branch = open_[pick]
+            other = max((least[i] for i in range(len(open_)) if i != pick), default=0.0)
+            low = node.value + np.maximum(pen[cuts[pick]:cuts[pick + 1]], other)
+        else:
+            branch = far
         rest = tuple(p for p in pending if p != branch)
         children = []
         alts = range(check.first[branch], check.first[branch + 1])
-        if penalties:
-            low = node.value + nodes.penalties(node, [check.alt_rows[j] for j in alts], beta)
         for i, j in enumerate(alts):
             rows = check.alt_rows[j]
-            if penalties and (low[i] == np.inf
-                              or low[i] - PRUNE_TOL * max(1.0, abs(low[i])) >= limit):
+            if penalties and _beyond(low[i], limit):
                 continue
             child_pending = rest + tuple(s for s in check.alt_subs[j] if s not in rest)
             child_mask = mask.copy()
             child_mask[rows] = True
-            child = nodes.solve(np.where(child_mask, beta, inf_rows))
+            changed = np.zeros(nodes.n_blocks, dtype=bool)
+            changed[nodes.owners(rows[slack[rows] > 0.0])] = True
+            child = nodes.solve(np.where(child_mask, beta, inf_rows), node, changed)
             if child is None or child.value >= limit:
                 continue
             ok = check.satisfied(child.u)
@@ -276,7 +316,8 @@ def _search(nodes: LPNodes, inst: Problem1Instance, gap: float, deadline: float,
                 best, best_u = child.value, child.u
                 limit = cut(best)
                 continue
-            children.append((child.value, child_mask, child_pending, child))
+            children.append((max(child.value, low[i]) if penalties else child.value,
+                             child_mask, child_pending, child))
         children.sort(key=lambda c: -c[0])
         stack.extend(children)
     if best_u is None:
@@ -287,3 +328,13 @@ def _search(nodes: LPNodes, inst: Problem1Instance, gap: float, deadline: float,
         rel = (best - low) / max(abs(best), 1e-12)
         return BnbOutcome("time_limit", best_u, best, nodes.solves, rel)
     return BnbOutcome("optimal", best_u, best, nodes.solves, 0.0)
+
+
+BRANCH = "penalty"
+KEEP = 2
+
+
+def _beyond(low: float, limit: float) -> bool:
+    """Whether the cone bound ``low`` prunes against ``limit`` (with
+    :data:`~stmpc.planning.vertex_cone.PRUNE_TOL`)."""
+    return low == np.inf or low - PRUNE_TOL * max(1.0, abs(low)) >= limit
