@@ -72,7 +72,7 @@ def test_cone_penalties_never_exceed_the_childs_increase(seed):
         parent = parent_lp.solve(row_upper)
         if parent.status != 1:
             continue
-        cone = parent_lp.cone(parent.u, row_upper, parent_lp.nonbasic())
+        cone = parent_lp.cone(parent.u, row_upper, parent_lp.basis())
         if cone is None:
             continue
         assert isinstance(cone, VertexCone)
@@ -94,7 +94,7 @@ def test_a_row_beyond_a_columns_range_is_infeasible_in_the_cone():
     of reach (the column's range is the cone's only move)."""
     lp = _lp(np.array([2.0]), np.zeros((0, 1)), np.zeros(1), np.ones(1), lazy=False)
     sol = lp.solve(np.zeros(0))
-    cone = lp.cone(sol.u, np.zeros(0), lp.nonbasic())
+    cone = lp.cone(sol.u, np.zeros(0), lp.basis())
     assert cone.penalty(np.array([[-1.0]]), np.array([-0.5])) == pytest.approx(1.0)
     assert cone.penalty(np.array([[-1.0]]), np.array([-2.0])) == np.inf
     assert cone.penalty(np.array([[1.0]]), np.array([0.5])) == 0.0  # already holds

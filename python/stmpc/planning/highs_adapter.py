@@ -8,8 +8,6 @@ search: its parent or a sibling, which differ from it in a few rows).
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import numpy as np
 
 from stmpc.errors import SolverError
@@ -41,7 +39,8 @@ class RowSwitchedLP:
                  G: np.ndarray, g: np.ndarray, n_out: int, lazy: bool = False):
         import highspy
 
-        self._hs = highspy
+        self._optimal = highspy.HighsModelStatus.kOptimal
+        self._infeasible = highspy.HighsModelStatus.kInfeasible
         h = highspy.Highs()
         h.setOptionValue("output_flag", False)
         h.setOptionValue("primal_feasibility_tolerance", FEAS_TOL)
@@ -84,24 +83,23 @@ class RowSwitchedLP:
         self._add_rows(self._h, self._A[new], upper)
         self._current[new] = upper
 
-    def nonbasic(self) -> tuple[np.ndarray, np.ndarray]:
-        """``(columns, model rows)`` outside HiGHS' current basis (the last solve's optimal
-        one); model rows are ``G``'s, then the admitted rows of ``A`` in their order."""
-        _, basic = self._h.getBasicVariables()
-        basic = np.asarray(basic)
+    def basis(self) -> np.ndarray:
+        """HiGHS' basic variables after the last solve (its optimal basis): a column ``j ≥ 0``
+        or a model row ``i`` as ``−1 − i`` (``G``'s rows, then the admitted rows of ``A`` in
+        their order); what :meth:`cone` needs of that solve."""
+        return self._h.getBasicVariables()[1]
+
+    def cone(self, z: np.ndarray, row_upper: np.ndarray, basic: np.ndarray
+             ) -> VertexCone | None:
+        """The cone of :mod:`stmpc.planning.vertex_cone` at the optimum ``z`` ``(n,)`` of the
+        solve with ``row_upper`` whose :meth:`basis` was ``basic`` (rows admitted since come
+        after its rows); ``None`` when a nonbasic row is switched off or the cone is
+        degenerate."""
         cols = np.ones(self._n, dtype=bool)
         cols[basic[basic >= 0]] = False
         rows = np.ones(self._rows.shape[0], dtype=bool)
         rows[-basic[basic < 0] - 1] = False
-        return np.flatnonzero(cols), np.flatnonzero(rows)
-
-    def cone(self, z: np.ndarray, row_upper: np.ndarray,
-             nonbasic: tuple[np.ndarray, np.ndarray]) -> VertexCone | None:
-        """The cone of :mod:`stmpc.planning.vertex_cone` at the optimum ``z`` ``(n,)`` of the
-        solve with ``row_upper`` whose :meth:`nonbasic` was ``nonbasic`` (rows admitted
-        since come after its rows); ``None`` when a nonbasic row is switched off or the cone
-        is degenerate."""
-        cols, rows = nonbasic
+        cols, rows = np.flatnonzero(cols), np.flatnonzero(rows)
         switched = self._admitted[rows[rows >= self._n_fixed] - self._n_fixed]
         if not np.all(np.isfinite(row_upper[switched])):
             return None
@@ -110,40 +108,42 @@ class RowSwitchedLP:
     def solve(self, row_upper: np.ndarray, warm: object = None) -> QPSolution:
         """Solve with ``A z ≤ row_upper`` (``+∞`` switches a row off); ``warm`` is ignored
         (HiGHS starts from its last basis)."""
-        row_upper = np.asarray(row_upper, dtype=float)
         inside = self._slot >= 0
         changed = np.flatnonzero(inside & (row_upper != self._current))
         if changed.size:
+            up = row_upper[changed]
             self._h.changeRowsBounds(changed.size, self._slot[changed].astype(np.int32),
-                                     np.full(changed.size, -np.inf), row_upper[changed])
-            self._current[changed] = row_upper[changed]
+                                     np.full(changed.size, -np.inf), up)
+            self._current[changed] = up
         self.solves += 1
-        outside = np.flatnonzero(~inside & np.isfinite(row_upper))
+        outside = ~inside & (row_upper < np.inf)
         while True:
             sol = self._run()
-            if sol.status == 1 and outside.size:
-                viol = self._A[outside] @ sol.u - row_upper[outside] > FEAS_TOL
-            else:
-                viol = np.zeros(outside.shape[0], dtype=bool)
+            if sol.status != 1 or not outside.any():
+                break
+            viol = outside & (self._A @ sol.u - row_upper > FEAS_TOL)
             if not viol.any():
-                return sol if sol.status != 1 else replace(sol, u=sol.u[:self._n_out])
-            new = outside[viol]
+                break
+            new = np.flatnonzero(viol)
             self._admit(new, row_upper[new])
-            outside = outside[~viol]
+            outside &= ~viol
+        if sol.status == 1 and self._n_out < self._n:
+            return QPSolution(1, sol.u[:self._n_out], sol.value)
+        return sol
 
     def _run(self) -> QPSolution:
         """One HiGHS run on the model as it stands: the whole ``z`` as ``u``."""
-        self._h.run()
-        status = self._h.getModelStatus()
-        ms = self._hs.HighsModelStatus
-        if status not in (ms.kOptimal, ms.kInfeasible):  # once more from scratch
-            self._h.clearSolver()
-            self._h.run()
-            status = self._h.getModelStatus()
-        if status == ms.kOptimal:
-            z = np.array(self._h.getSolution().col_value)
-            return QPSolution(1, z, float(self._h.getInfo().objective_function_value))
-        if status == ms.kInfeasible:
+        h = self._h
+        h.run()
+        status = h.getModelStatus()
+        if status != self._optimal and status != self._infeasible:  # once more from scratch
+            h.clearSolver()
+            h.run()
+            status = h.getModelStatus()
+        if status == self._optimal:
+            return QPSolution(1, np.array(h.getSolution().col_value), h.getObjectiveValue())
+        if status == self._infeasible:
             return QPSolution(INFEASIBLE, np.zeros(self._n), float("nan"))
-        text = self._h.modelStatusToString(status)
+        text = h.modelStatusToString(status)
         raise SolverError(f"HiGHS failed on a node LP with status {text}")
+

@@ -26,11 +26,12 @@ Measured against the SCIP path (the big-M MILP of :mod:`stmpc.planning.scip_adap
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from stmpc.planning.bnb import BnbOutcome, _Checker, _distances, cached, remember
+from stmpc.planning.daqp_adapter import QPSolution
 from stmpc.planning.decomposed import components
 from stmpc.planning.highs_adapter import RowSwitchedLP
 from stmpc.planning.instance import Problem1Instance
@@ -109,22 +110,22 @@ class _SplitLP:
     def reset_count(self) -> None:
         self._lp.solves = 0
 
-    def solve(self, row_upper: np.ndarray, warm: object = None):
+    def solve(self, row_upper: np.ndarray, warm: object = None) -> QPSolution:
         sol = self._lp.solve(row_upper)
         if sol.status == 1:
             self.z = sol.u
-            return replace(sol, u=sol.u[:self._d] - sol.u[self._d:])
-        return replace(sol, u=np.zeros(self._d))
+            return QPSolution(1, sol.u[:self._d] - sol.u[self._d:], sol.value)
+        return QPSolution(sol.status, np.zeros(self._d), sol.value)
 
-    def nonbasic(self) -> tuple[np.ndarray, np.ndarray]:
-        """The last solve's nonbasic ``(columns, rows)`` (:meth:`RowSwitchedLP.nonbasic`)."""
-        return self._lp.nonbasic()
+    def basis(self) -> np.ndarray:
+        """The last solve's basis (:meth:`RowSwitchedLP.basis`)."""
+        return self._lp.basis()
 
-    def cone(self, z: np.ndarray, row_upper: np.ndarray,
-             nonbasic: tuple[np.ndarray, np.ndarray]) -> VertexCone | None:
+    def cone(self, z: np.ndarray, row_upper: np.ndarray, basic: np.ndarray
+             ) -> VertexCone | None:
         """The cone over ``(u⁺, u⁻)`` at the split optimum ``z`` (:meth:`RowSwitchedLP.cone`);
         a row ``a·u ≤ β`` is ``[a, −a]·z ≤ β`` there."""
-        return self._lp.cone(z, row_upper, nonbasic)
+        return self._lp.cone(z, row_upper, basic)
 
 
 @dataclass
@@ -135,7 +136,7 @@ class _Node:
 
     value: float
     u: np.ndarray
-    parts: list[tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray]]]
+    parts: list[tuple[np.ndarray, np.ndarray, np.ndarray]]
     values: np.ndarray
     cones: list[VertexCone | None] | None = field(default=None)
 
@@ -203,7 +204,7 @@ class LPNodes:
                 return None
             u[cols] = sol.u
             values[g] = sol.value
-            parts[g] = (lp.z, upper, lp.nonbasic())
+            parts[g] = (lp.z, upper, lp.basis())
         return _Node(float(values.sum()), u, parts, values)
 
     def penalties(self, node: _Node, alternatives: list[np.ndarray], beta: np.ndarray,
