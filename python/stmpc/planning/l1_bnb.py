@@ -263,15 +263,20 @@ def _search(nodes: LPNodes, inst: Problem1Instance, gap: float, deadline: float,
         return BnbOutcome("infeasible", np.zeros(d), float("nan"), nodes.solves, float("nan"))
     best_u, best = None, np.inf
     limit = np.inf
-    stack = [(root.value, mask0, tuple(inst.tree.root), root)]
+    # entries (bound, mask, pending, node or None (unsolved), (parent, blocks changed))
+    stack = [(root.value, mask0, tuple(inst.tree.root), root, None)]
     timed_out = False
     while stack:
         if bnb._clock() > deadline:
             timed_out = True
             break
-        bound, mask, pending, node = stack.pop()
-        if bound >= limit:
+        bound, mask, pending, node, origin = stack.pop()
+        if _beyond(bound, limit):
             continue
+        if node is None:
+            node = nodes.solve(np.where(mask, beta, inf_rows), *origin)
+            if node is None or node.value >= limit:
+                continue
         slack = A @ node.u - beta
         disj_ok = check.satisfied_slack(slack)
         open_ = [p for p in pending if not disj_ok[p]]
@@ -280,8 +285,6 @@ def _search(nodes: LPNodes, inst: Problem1Instance, gap: float, deadline: float,
                 best, best_u = node.value, node.u
                 limit = cut(best)
             continue
-        _, disj_dist = _distances(check, slack, norms)
-        far = open_[int(np.argmax(disj_dist[open_]))]
         if penalties:  # cone bounds of every alternative of every open disjunction
             spans = [range(check.first[p], check.first[p + 1]) for p in open_]
             pen = nodes.penalties(node, [check.alt_rows[j] for r in spans for j in r], beta,
@@ -290,25 +293,30 @@ def _search(nodes: LPNodes, inst: Problem1Instance, gap: float, deadline: float,
             least = np.array([pen[cuts[i]:cuts[i + 1]].min() for i in range(len(open_))])
             if _beyond(node.value + least.max(), limit):
                 continue  # some open disjunction costs the incumbent with every alternative
-            top = np.argsort(-least, kind="stable")
-            pick = int(top[0]) if BRANCH == "penalty" else open_.index(far)
+            pick = int(np.argmax(least))  # the dearest disjunction
             branch = open_[pick]
             other = max((least[i] for i in range(len(open_)) if i != pick), default=0.0)
             low = node.value + np.maximum(pen[cuts[pick]:cuts[pick + 1]], other)
         else:
-            branch = far
+            _, disj_dist = _distances(check, slack, norms)
+            branch = open_[int(np.argmax(disj_dist[open_]))]
+            low = np.full(check.first[branch + 1] - check.first[branch], node.value)
         rest = tuple(p for p in pending if p != branch)
         children = []
         alts = range(check.first[branch], check.first[branch + 1])
-        for i, j in enumerate(alts):
-            rows = check.alt_rows[j]
-            if penalties and _beyond(low[i], limit):
+        for i in (np.argsort(low, kind="stable") if ORDER else range(len(alts))):
+            if _beyond(low[i], limit):
                 continue
+            j = alts[i]
+            rows = check.alt_rows[j]
             child_pending = rest + tuple(s for s in check.alt_subs[j] if s not in rest)
             child_mask = mask.copy()
             child_mask[rows] = True
             changed = np.zeros(nodes.n_blocks, dtype=bool)
             changed[nodes.owners(rows[slack[rows] > 0.0])] = True
+            if LAZY is True or (LAZY == "dive" and best_u is None):
+                children.append((low[i], child_mask, child_pending, None, (node, changed)))
+                continue
             child = nodes.solve(np.where(child_mask, beta, inf_rows), node, changed)
             if child is None or child.value >= limit:
                 continue
@@ -317,8 +325,7 @@ def _search(nodes: LPNodes, inst: Problem1Instance, gap: float, deadline: float,
                 best, best_u = child.value, child.u
                 limit = cut(best)
                 continue
-            children.append((max(child.value, low[i]) if penalties else child.value,
-                             child_mask, child_pending, child))
+            children.append((max(child.value, low[i]), child_mask, child_pending, child, None))
         children.sort(key=lambda c: -c[0])
         stack.extend(children)
     if best_u is None:
@@ -333,6 +340,8 @@ def _search(nodes: LPNodes, inst: Problem1Instance, gap: float, deadline: float,
 
 BRANCH = "penalty"
 KEEP = 2
+ORDER = True
+LAZY = "dive"
 
 
 def _beyond(low: float, limit: float) -> bool:
