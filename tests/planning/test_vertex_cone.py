@@ -167,7 +167,8 @@ def test_l1_bnb_with_cone_bounds_is_exact_on_many_problems(seed):
 
 def test_an_inflated_bound_is_caught(monkeypatch):
     """Penalties inflated (×30 + 0.5) prune children that hold the optimum: on some of the
-    problems above the L1 search then misses the brute force's optimum."""
+    problems of the tests above (and the next few) the L1 search then misses the brute
+    force's optimum."""
     true_penalties = VertexCone.penalties
 
     def inflated(self, rows, rhs):
@@ -176,7 +177,7 @@ def test_an_inflated_bound_is_caught(monkeypatch):
 
     monkeypatch.setattr(VertexCone, "penalties", inflated)
     missed = 0
-    for seed in range(6):
+    for seed in range(20):
         sc, t, indices, K, oracle = _l1_problem(seed)
         l1_bnb._WORKSPACES.clear()
         res = plan(sc, t, sc.x0, indices, K, settings=PlannerSettings(solver="bnb"))
