@@ -207,38 +207,50 @@ class LPNodes:
             parts[g] = (lp.z, upper, lp.basis())
         return _Node(float(values.sum()), u, parts, values)
 
-    def penalties(self, node: _Node, alternatives: list[np.ndarray], beta: np.ndarray,
-                  score: np.ndarray | None = None, keep: int = 0) -> np.ndarray:
-        """Lower bounds on ``v_child − node.value`` for the children that add the rows of
-        each alternative (indices into ``A``, bounds ``beta``): per block the largest cone
-        penalty of the alternative's rows there (:mod:`stmpc.planning.vertex_cone`), summed
-        over the blocks (independent); ``+∞`` proves the child infeasible. With ``keep > 0``
-        only the ``keep`` rows of highest ``score`` ``(R,)`` per alternative and block are
-        bounded (fewer rows: a weaker bound, still a bound)."""
-        if node.cones is None:
-            node.cones = [lp.cone(*part) for (_, _, _, lp), part in
-                          zip(self._blocks, node.parts, strict=True)]
+    def layout(self, alternatives: list[np.ndarray]) -> list[tuple]:
+        """Per block, the rows of ``alternatives`` (indices into ``A``) that it owns, in
+        order: ``(rows, split rows, alternative of each, first row of each alternative
+        present, those alternatives)``; :meth:`penalties` takes it."""
         rows = np.concatenate(alternatives)
         alt = np.repeat(np.arange(len(alternatives)), [r.shape[0] for r in alternatives])
         owner = self._owner[rows]
-        if keep:  # the first `keep` rows of each (alternative, block), by decreasing score
-            order = np.lexsort((-score[rows], owner, alt))
-            rows, alt, owner = rows[order], alt[order], owner[order]
-            group = alt * len(self._blocks) + owner
-            start = np.flatnonzero(np.r_[True, group[1:] != group[:-1]])
-            rank = np.arange(rows.shape[0]) - np.repeat(start, np.diff(np.r_[start,
-                                                                              rows.shape[0]]))
-            sel = rank < keep
-            rows, alt, owner = rows[sel], alt[sel], owner[sel]
-        total = np.zeros(len(alternatives))
-        for g, cone in enumerate(node.cones):
+        out = []
+        for g in range(len(self._blocks)):
             mine = owner == g
-            if cone is None or not mine.any():
+            r, a = rows[mine], alt[mine]
+            start = np.flatnonzero(np.r_[True, a[1:] != a[:-1]]) if a.size else a
+            out.append((r, self._blocks[g][2][self._local[r]], a, start, a[start]))
+        return out
+
+    def penalties(self, node: _Node, layout: list[tuple], n_alts: int, beta: np.ndarray,
+                  score: np.ndarray | None = None, keep: int = 0) -> np.ndarray:
+        """Lower bounds on ``v_child − node.value`` for the ``n_alts`` children that add the
+        rows of each alternative of ``layout`` (:meth:`layout`; bounds ``beta``): per block
+        the largest cone penalty of the alternative's rows there
+        (:mod:`stmpc.planning.vertex_cone`), summed over the blocks (independent); ``+∞``
+        proves the child infeasible. With ``keep > 0`` only the ``keep`` rows of highest
+        ``score`` ``(R,)`` per alternative and block are bounded (a weaker bound, still a
+        bound, on fewer rows)."""
+        if node.cones is None:
+            node.cones = [lp.cone(*part) for (_, _, _, lp), part in
+                          zip(self._blocks, node.parts, strict=True)]
+        total = np.zeros(n_alts)
+        for cone, (rows, split, alt, start, present) in zip(node.cones, layout, strict=True):
+            if cone is None or not rows.size:
                 continue
-            split = self._blocks[g][2][self._local[rows[mine]]]
-            worst = np.zeros(len(alternatives))
-            np.maximum.at(worst, alt[mine], cone.penalties(split, beta[rows[mine]]))
-            total += worst
+            if keep and rows.shape[0] > keep * present.shape[0]:
+                # the first `keep` rows of each alternative by decreasing score
+                order = np.lexsort((-score[rows], alt))
+                rank = np.arange(rows.shape[0]) - np.repeat(start, np.diff(np.r_[
+                    start, rows.shape[0]]))
+                sel = np.sort(order[rank < keep])
+                pen = cone.penalties(split[sel], beta[rows[sel]])
+                worst = np.zeros(n_alts)
+                np.maximum.at(worst, alt[sel], pen)
+                total += worst
+                continue
+            pen = cone.penalties(split, beta[rows])
+            total[present] += np.maximum.reduceat(pen, start)
         return total
 
 
@@ -263,6 +275,7 @@ def _search(nodes: LPNodes, inst: Problem1Instance, gap: float, deadline: float,
         return BnbOutcome("infeasible", np.zeros(d), float("nan"), nodes.solves, float("nan"))
     best_u, best = None, np.inf
     limit = np.inf
+    layouts: dict[tuple[int, ...], tuple] = {}  # open disjunctions -> rows by block
     # entries (bound, mask, pending, node or None (unsolved), (parent, blocks changed))
     stack = [(root.value, mask0, tuple(inst.tree.root), root, None)]
     timed_out = False
@@ -286,10 +299,14 @@ def _search(nodes: LPNodes, inst: Problem1Instance, gap: float, deadline: float,
                 limit = cut(best)
             continue
         if penalties:  # cone bounds of every alternative of every open disjunction
-            spans = [range(check.first[p], check.first[p + 1]) for p in open_]
-            pen = nodes.penalties(node, [check.alt_rows[j] for r in spans for j in r], beta,
+            key = tuple(open_)
+            if key not in layouts:
+                spans = [range(check.first[p], check.first[p + 1]) for p in open_]
+                layouts[key] = (nodes.layout([check.alt_rows[j] for r in spans for j in r]),
+                                np.cumsum([0] + [len(r) for r in spans]))
+            lay, cuts = layouts[key]
+            pen = nodes.penalties(node, lay, int(cuts[-1]), beta,
                                   slack / np.where(norms > 0, norms, 1.0), KEEP)
-            cuts = np.cumsum([0] + [len(r) for r in spans])
             least = np.array([pen[cuts[i]:cuts[i + 1]].min() for i in range(len(open_))])
             if _beyond(node.value + least.max(), limit):
                 continue  # some open disjunction costs the incumbent with every alternative
