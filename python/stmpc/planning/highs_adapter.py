@@ -30,9 +30,12 @@ class RowSwitchedLP:
     stays, switched on and off like the others): each solve is the LP over the rows admitted
     so far, re-solved (warm) with the switched-on rows its optimum violates added, until it
     violates none. That LP relaxes the node's, so its infeasibility is the node's, and an
-    optimum that meets every switched-on row is the node's. A HiGHS run costs about in
-    proportion to the rows of its model (planar family, one axis block: 0.09 ms at 60 rows,
-    0.21 ms at 250), and most rows of Problem 1 never bind.
+    optimum that meets every switched-on row is the node's. A row switched off keeps the
+    upper bound ``max_box a·z + 1 + ‖a‖₁`` (redundant: the same LP) rather than ``+∞``: a
+    basis with that row nonbasic then stays dual feasible, and the next solve needs no dual
+    phase 1 (planar N = 4: 10 % fewer instructions per search, callgrind). A HiGHS run
+    costs about in proportion to the rows of its model (planar family, one axis block:
+    0.09 ms at 60 rows, 0.21 ms at 250), and most rows of Problem 1 never bind.
     """
 
     def __init__(self, c: np.ndarray, A: np.ndarray, lower: np.ndarray, upper: np.ndarray,
@@ -50,6 +53,11 @@ class RowSwitchedLP:
         h.addVars(n, np.asarray(lower, dtype=float), np.asarray(upper, dtype=float))
         h.changeColsCost(n, np.arange(n, dtype=np.int32), np.asarray(c, dtype=float))
         self._A = np.asarray(A, dtype=float)
+        # a row switched off keeps a finite upper bound no point of the box reaches (a
+        # redundant row: the same LP), so that a basis at it stays dual feasible
+        self._off = (np.maximum(self._A * np.asarray(lower, dtype=float),
+                                self._A * np.asarray(upper, dtype=float)).sum(axis=1)
+                     + 1.0 + np.abs(self._A).sum(axis=1))
         self._add_rows(h, G, np.asarray(g, dtype=float))
         self._n_fixed = G.shape[0]
         self._h = h
@@ -80,7 +88,7 @@ class RowSwitchedLP:
         self._slot[new] = self._n_fixed + self._admitted.shape[0] + np.arange(new.shape[0])
         self._admitted = np.concatenate([self._admitted, new])
         self._rows = np.vstack([self._rows, self._A[new]])
-        self._add_rows(self._h, self._A[new], upper)
+        self._add_rows(self._h, self._A[new], np.where(upper < np.inf, upper, self._off[new]))
         self._current[new] = upper
 
     def basis(self) -> np.ndarray:
@@ -94,14 +102,15 @@ class RowSwitchedLP:
         """The cone of :mod:`stmpc.planning.vertex_cone` at the optimum ``z`` ``(n,)`` of the
         solve with ``row_upper`` whose :meth:`basis` was ``basic`` (rows admitted since come
         after its rows); ``None`` when a nonbasic row is switched off or the cone is
-        degenerate."""
+        degenerate (a row switched off keeps a bound beyond the box: never tight at an
+        optimum)."""
         cols = np.ones(self._n, dtype=bool)
         cols[basic[basic >= 0]] = False
         rows = np.ones(self._rows.shape[0], dtype=bool)
         rows[-basic[basic < 0] - 1] = False
         cols, rows = np.flatnonzero(cols), np.flatnonzero(rows)
         switched = self._admitted[rows[rows >= self._n_fixed] - self._n_fixed]
-        if not np.all(np.isfinite(row_upper[switched])):
+        if not np.all(row_upper[switched] < np.inf):
             return None
         return vertex_cone(self._c, self._lower, self._upper, self._rows, z, cols, rows)
 
@@ -113,7 +122,8 @@ class RowSwitchedLP:
         if changed.size:
             up = row_upper[changed]
             self._h.changeRowsBounds(changed.size, self._slot[changed].astype(np.int32),
-                                     np.full(changed.size, -np.inf), up)
+                                     np.full(changed.size, -np.inf),
+                                     np.where(up < np.inf, up, self._off[changed]))
             self._current[changed] = up
         self.solves += 1
         outside = ~inside & (row_upper < np.inf)

@@ -139,6 +139,7 @@ class _Node:
     parts: list[tuple[np.ndarray, np.ndarray, np.ndarray]]
     values: np.ndarray
     cones: list[VertexCone | None] | None = field(default=None)
+    slack: np.ndarray | None = field(default=None)
 
 
 class LPNodes:
@@ -264,6 +265,7 @@ def _search(nodes: LPNodes, inst: Problem1Instance, gap: float, deadline: float,
     A, beta, d = inst.A, inst.beta, inst.n_vars
     check = _Checker(inst.tree, A, beta)
     inf_rows = np.full(A.shape[0], np.inf)
+    inv_norms = 1.0 / np.where(norms > 0, norms, 1.0)
 
     def cut(best: float) -> float:
         return best - gap * abs(best) if best < np.inf else np.inf
@@ -290,7 +292,7 @@ def _search(nodes: LPNodes, inst: Problem1Instance, gap: float, deadline: float,
             node = nodes.solve(np.where(mask, beta, inf_rows), *origin)
             if node is None or node.value >= limit:
                 continue
-        slack = A @ node.u - beta
+        slack = A @ node.u - beta if node.slack is None else node.slack
         disj_ok = check.satisfied_slack(slack)
         open_ = [p for p in pending if not disj_ok[p]]
         if not open_:
@@ -305,8 +307,7 @@ def _search(nodes: LPNodes, inst: Problem1Instance, gap: float, deadline: float,
                 layouts[key] = (nodes.layout([check.alt_rows[j] for r in spans for j in r]),
                                 np.cumsum([0] + [len(r) for r in spans]))
             lay, cuts = layouts[key]
-            pen = nodes.penalties(node, lay, int(cuts[-1]), beta,
-                                  slack / np.where(norms > 0, norms, 1.0), KEEP)
+            pen = nodes.penalties(node, lay, int(cuts[-1]), beta, slack * inv_norms, KEEP)
             least = np.array([pen[cuts[i]:cuts[i + 1]].min() for i in range(len(open_))])
             if _beyond(node.value + least.max(), limit):
                 continue  # some open disjunction costs the incumbent with every alternative
@@ -337,7 +338,8 @@ def _search(nodes: LPNodes, inst: Problem1Instance, gap: float, deadline: float,
             child = nodes.solve(np.where(child_mask, beta, inf_rows), node, changed)
             if child is None or child.value >= limit:
                 continue
-            ok = check.satisfied(child.u)
+            child.slack = A @ child.u - beta
+            ok = check.satisfied_slack(child.slack)
             if all(ok[p] for p in child_pending):
                 best, best_u = child.value, child.u
                 limit = cut(best)

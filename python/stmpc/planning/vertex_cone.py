@@ -137,16 +137,25 @@ def vertex_cone(c: np.ndarray, lower: np.ndarray, upper: np.ndarray, rows: np.nd
     k = nonbasic_cols.shape[0]
     if k + nonbasic_rows.shape[0] != n:
         return None
-    M = np.empty((n, n))
-    M[:k] = 0.0
+    # M = [S·E_C; −A_N] (S the signs of the nonbasic columns C, A_N the nonbasic rows);
+    # with F the basic columns and B = A_N[:, F], M⁻¹ has rows C: [S, 0] and
+    # rows F: [−B⁻¹ A_N[:, C] S, −B⁻¹], so only B (as many rows as basic columns) is inverted
     at_upper = np.abs(z[nonbasic_cols] - upper[nonbasic_cols]) < np.abs(
         z[nonbasic_cols] - lower[nonbasic_cols])
-    M[np.arange(k), nonbasic_cols] = np.where(at_upper, -1.0, 1.0)
-    M[k:] = -rows[nonbasic_rows]
-    try:
-        inv = np.linalg.inv(M)
-    except np.linalg.LinAlgError:
-        return None
+    sign = np.where(at_upper, -1.0, 1.0)
+    basic = np.ones(n, dtype=bool)
+    basic[nonbasic_cols] = False
+    free = np.flatnonzero(basic)
+    A_N = rows[nonbasic_rows]
+    inv = np.zeros((n, n))
+    inv[nonbasic_cols, np.arange(k)] = sign
+    if free.size:
+        try:
+            B_inv = np.linalg.inv(A_N[:, free])
+        except np.linalg.LinAlgError:
+            return None
+        inv[free, :k] = -B_inv @ (A_N[:, nonbasic_cols] * sign)
+        inv[free, k:] = -B_inv
     if not np.all(np.isfinite(inv)):
         return None
     d = c @ inv
