@@ -179,18 +179,27 @@ class LPNodes:
         return self._owner[rows]
 
     def solve(self, row_upper: np.ndarray, parent: _Node | None = None,
-              changed: np.ndarray | None = None) -> _Node | None:
+              changed: np.ndarray | None = None, low: np.ndarray | None = None,
+              limit: float = np.inf) -> _Node | None:
         """The node with ``A z ≤ row_upper`` (``+∞`` switches a row off); ``None`` when
-        infeasible. With ``parent`` (a node whose rows are a subset of these) and
-        ``changed`` (a flag per block), a block not flagged keeps the parent's solution
-        unsolved: its new rows hold there, so it is still the block's optimum."""
+        infeasible, or when the blocks solved so far plus ``low`` (lower bounds on the
+        values of the others, one per block) reach ``limit``. With ``parent`` (a node whose
+        rows are a subset of these) and ``changed`` (a flag per block), a block not flagged
+        keeps the parent's solution unsolved: its new rows hold there, so it is still the
+        block's optimum."""
         self.solves += 1
         n = len(self._blocks)
         u = np.empty(self._d)
-        values = np.zeros(n)
+        values = np.zeros(n) if low is None else low.copy()
         parts: list = [None] * n
-        for step in range(n):
-            g = (self._first + step) % n
+        order = [(self._first + step) % n for step in range(n)]
+        if parent is not None:  # the blocks kept first, then those to solve
+            todo = [g for g in order if changed[g]]
+            if low is not None and DEAREST_FIRST:
+                rise = low - parent.values
+                todo.sort(key=lambda g: -rise[g])
+            order = [g for g in order if not changed[g]] + todo
+        for g in order:
             cols, rows, _, lp = self._blocks[g]
             upper = row_upper[rows]
             if parent is not None and not changed[g]:
@@ -199,6 +208,8 @@ class LPNodes:
                 values[g] = parent.values[g]
                 parts[g] = (z, upper, basis)
                 continue
+            if low is not None and _beyond(float(values.sum()), limit):
+                return None
             sol = lp.solve(upper)
             if sol.status != 1:
                 self._first = g
@@ -229,14 +240,16 @@ class LPNodes:
         rows of each alternative of ``layout`` (:meth:`layout`; bounds ``beta``): per block
         the largest cone penalty of the alternative's rows there
         (:mod:`stmpc.planning.vertex_cone`), summed over the blocks (independent); ``+∞``
-        proves the child infeasible. With ``keep > 0`` only the ``keep`` rows of highest
+        proves the child infeasible; shape ``(blocks, n_alts)``, the sum over the blocks
+        bounds the child. With ``keep > 0`` only the ``keep`` rows of highest
         ``score`` ``(R,)`` per alternative and block are bounded (a weaker bound, still a
         bound, on fewer rows)."""
         if node.cones is None:
             node.cones = [lp.cone(*part) for (_, _, _, lp), part in
                           zip(self._blocks, node.parts, strict=True)]
-        total = np.zeros(n_alts)
-        for cone, (rows, split, alt, start, present) in zip(node.cones, layout, strict=True):
+        per_block = np.zeros((len(self._blocks), n_alts))
+        for total, cone, (rows, split, alt, start, present) in zip(
+                per_block, node.cones, layout, strict=True):
             if cone is None or not rows.size:
                 continue
             if keep and rows.shape[0] > keep * present.shape[0]:
@@ -252,7 +265,7 @@ class LPNodes:
                 continue
             pen = cone.penalties(split, beta[rows])
             total[present] += np.maximum.reduceat(pen, start)
-        return total
+        return per_block
 
 
 def _search(nodes: LPNodes, inst: Problem1Instance, gap: float, deadline: float,
@@ -289,7 +302,7 @@ def _search(nodes: LPNodes, inst: Problem1Instance, gap: float, deadline: float,
         if _beyond(bound, limit):
             continue
         if node is None:
-            node = nodes.solve(np.where(mask, beta, inf_rows), *origin)
+            node = nodes.solve(np.where(mask, beta, inf_rows), *origin, limit)
             if node is None or node.value >= limit:
                 continue
         slack = A @ node.u - beta if node.slack is None else node.slack
@@ -307,7 +320,8 @@ def _search(nodes: LPNodes, inst: Problem1Instance, gap: float, deadline: float,
                 layouts[key] = (nodes.layout([check.alt_rows[j] for r in spans for j in r]),
                                 np.cumsum([0] + [len(r) for r in spans]))
             lay, cuts = layouts[key]
-            pen = nodes.penalties(node, lay, int(cuts[-1]), beta, slack * inv_norms, KEEP)
+            per_block = nodes.penalties(node, lay, int(cuts[-1]), beta, slack * inv_norms, KEEP)
+            pen = per_block.sum(axis=0)
             least = np.array([pen[cuts[i]:cuts[i + 1]].min() for i in range(len(open_))])
             if _beyond(node.value + least.max(), limit):
                 continue  # some open disjunction costs the incumbent with every alternative
@@ -332,10 +346,13 @@ def _search(nodes: LPNodes, inst: Problem1Instance, gap: float, deadline: float,
             child_mask[rows] = True
             changed = np.zeros(nodes.n_blocks, dtype=bool)
             changed[nodes.owners(rows[slack[rows] > 0.0])] = True
+            block_low = (node.values + per_block[:, cuts[pick] + i]) if penalties else None
             if LAZY is True or (LAZY == "dive" and best_u is None):
-                children.append((low[i], child_mask, child_pending, None, (node, changed)))
+                children.append((low[i], child_mask, child_pending, None,
+                                 (node, changed, block_low)))
                 continue
-            child = nodes.solve(np.where(child_mask, beta, inf_rows), node, changed)
+            child = nodes.solve(np.where(child_mask, beta, inf_rows), node, changed,
+                                block_low, limit)
             if child is None or child.value >= limit:
                 continue
             child.slack = A @ child.u - beta
@@ -361,6 +378,7 @@ BRANCH = "penalty"
 KEEP = 2
 ORDER = True
 LAZY = "dive"
+DEAREST_FIRST = True
 
 
 def _beyond(low: float, limit: float) -> bool:
