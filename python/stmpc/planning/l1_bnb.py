@@ -9,19 +9,35 @@ exact because with ``w_i > 0`` an optimum never has both ``u⁺_i`` and ``u⁻_i
 with ``w_i = 0`` either split is optimal); it has the rows of the QP nodes and no others
 (the ``−a ≤ u ≤ a`` form adds ``2·N·m`` rows; measured ~15 % slower per node LP on the
 planar family at N = 2). Each is solved by HiGHS' dual simplex, warm-started from the basis
-of the previous node (:mod:`stmpc.planning.highs_adapter`). The search, its pruning and its
-exactness are those of :func:`stmpc.planning.bnb.solve_bnb` without the strong-convexity
-bounds (an LP has none): every child is solved when its parent is expanded, cheapest first,
-and the branched disjunction is the one farthest (Euclidean row distances) from the node's
-optimum (planar N = 4: 565 → 298 LPs against the first open disjunction).
+of the previous node, with a row in the HiGHS model only once an optimum has violated it
+(:class:`~stmpc.planning.highs_adapter.RowSwitchedLP`, ``lazy``). When the LP separates into
+independent blocks (no row couples two groups of inputs: the two axes of the planar family)
+each block is its own HiGHS model (:class:`LPNodes`): the condensed rows are dense, so a node
+LP's cost grows faster than its size.
 
-When the LP separates into independent blocks (no row couples two groups of inputs: the two
-axes of the planar family) each block is its own HiGHS model
-(:class:`~stmpc.planning.decomposed.BlockQP`): the condensed rows are dense, so a node LP's
-cost grows faster than its size (planar N = 1–3: 2.6–3.5× faster).
+Bounds without LPs (docs/DESIGN.md, planner, "L1 costs"): at a node's optimal basis the cone
+of :mod:`stmpc.planning.vertex_cone` bounds, for every alternative ``j`` of every open
+disjunction, the LP value of the node with ``j`` added, ``v + p_j`` (per block, summed;
+``+∞`` proves it infeasible). Every completion of the node meets each open disjunction
+through one of its alternatives, so
 
-Measured against the SCIP path (the big-M MILP of :mod:`stmpc.planning.scip_adapter`, gap
-1e-6) in ``scripts/bench.py --section planner`` (L1 rows).
+* node bound ``v + max_D min_{j∈D} p_j`` over the open disjunctions ``D``: the node is
+  pruned without a child LP when it reaches the incumbent;
+* child bound (alternative ``j`` of the branched ``D``) ``v + max(p_j, max_{D'≠D} min p)``.
+
+The search branches on the open disjunction with the largest ``min_j p_j`` (the dearest),
+takes its children by increasing bound and solves a child only when its bound is below the
+incumbent; a block whose new rows already hold at the parent's optimum keeps the parent's
+block solution, and a child's remaining block solves stop once the blocks solved plus the
+others' cone bounds reach the incumbent. Until the first incumbent the children are pushed
+unsolved with their bounds (a dive: the drone at T = 80 finds its optimum in 6 LPs, against
+32 when every child is solved at its parent's expansion); afterwards each child is solved at
+its parent's expansion and pushed with its LP value, the cheapest popped first.
+
+Measured against the search before these bounds (every child solved, farthest disjunction by
+Euclidean row distance, every row in the HiGHS model), same optima: planar N = 4 569 → ~156
+LPs, the drone at T = 80 163 → 6 (``scripts/bench.py --section planner``, L1 rows, against
+the SCIP path: the big-M MILP of :mod:`stmpc.planning.scip_adapter`, gap 1e-6).
 """
 
 from __future__ import annotations
@@ -374,11 +390,21 @@ def _search(nodes: LPNodes, inst: Problem1Instance, gap: float, deadline: float,
     return BnbOutcome("optimal", best_u, best, nodes.solves, 0.0)
 
 
-BRANCH = "penalty"
 KEEP = 2
+"""Rows bounded per alternative and block (those farthest from the node's optimum): the
+drone's alternatives have up to 68 rows, the cone bound of the two farthest is almost that of
+all (the same LPs at T = 80) at a fraction of the cost."""
+
 ORDER = True
+"""Children by increasing cone bound (planar N = 4: 153 → 141 LPs; N = 3 mixed)."""
+
 LAZY = "dive"
+"""``"dive"``: children pushed unsolved until the first incumbent, then solved at their
+parent's expansion; ``True``/``False``: always / never unsolved (for comparisons)."""
+
 DEAREST_FIRST = True
+"""Among a child's blocks to solve, the one with the largest cone penalty first (the likeliest
+to reach the incumbent or be infeasible; planar N = 2 66 → 53 HiGHS runs, N = 3 143 → 129)."""
 
 
 def _beyond(low: float, limit: float) -> bool:
