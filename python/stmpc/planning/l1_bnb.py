@@ -23,7 +23,11 @@ through one of its alternatives, so
 
 * node bound ``v + max_D min_{j∈D} p_j`` over the open disjunctions ``D``: the node is
   pruned without a child LP when it reaches the incumbent;
-* child bound (alternative ``j`` of the branched ``D``) ``v + max(p_j, max_{D'≠D} min p)``.
+* child bound (alternative ``j`` of the branched ``D``) ``v + max(p_j, max_{D'≠D} min p)``;
+
+and, since the blocks are independent, the same taken block by block and summed over the
+blocks (``v + Σ_b max_D min_j p_jb``, ``v + Σ_b max(p_jb, max_{D'≠D} min p_b)``), the larger
+of the two kept (planar N = 4: 157 → 146 LPs).
 
 The search branches on the open disjunction with the largest ``min_j p_j`` (the dearest),
 takes its children by increasing bound and solves a child only when its bound is below the
@@ -338,13 +342,23 @@ def _search(nodes: LPNodes, inst: Problem1Instance, gap: float, deadline: float,
             lay, cuts = layouts[key]
             per_block = nodes.penalties(node, lay, int(cuts[-1]), beta, slack * inv_norms, KEEP)
             pen = per_block.sum(axis=0)
-            least = np.array([pen[cuts[i]:cuts[i + 1]].min() for i in range(len(open_))])
-            if _beyond(node.value + least.max(), limit):
-                continue  # some open disjunction costs the incumbent with every alternative
+            starts = cuts[:-1]
+            least = np.minimum.reduceat(pen, starts)  # per open disjunction
+            least_b = np.minimum.reduceat(per_block, starts, axis=1)  # per block too
+            node_low = max(least.max(), least_b.max(axis=1).sum() if BLOCKWISE else 0.0)
+            if _beyond(node.value + node_low, limit):
+                continue  # the open disjunctions cost the incumbent with every alternative
             pick = int(np.argmax(least))  # the dearest disjunction
             branch = open_[pick]
-            other = max((least[i] for i in range(len(open_)) if i != pick), default=0.0)
-            low = node.value + np.maximum(pen[cuts[pick]:cuts[pick + 1]], other)
+            others = np.delete(np.arange(len(open_)), pick)
+            mine = slice(cuts[pick], cuts[pick + 1])
+            other = least[others].max() if others.size else 0.0
+            low = node.value + np.maximum(pen[mine], other)
+            if BLOCKWISE:
+                other_b = (least_b[:, others].max(axis=1) if others.size
+                           else np.zeros(least_b.shape[0]))
+                low = np.maximum(low, node.value + np.maximum(
+                    per_block[:, mine], other_b[:, None]).sum(axis=0))
         else:
             _, disj_dist = _distances(check, slack, norms)
             branch = open_[int(np.argmax(disj_dist[open_]))]
@@ -403,6 +417,8 @@ LAZY = "dive"
 parent's expansion; ``True``/``False``: always / never unsolved (for comparisons)."""
 
 DEAREST_FIRST = True
+BLOCKWISE = True
+"""Also the block-by-block node and child bounds of the module docstring."""
 """Among a child's blocks to solve, the one with the largest cone penalty first (the likeliest
 to reach the incumbent or be infeasible; planar N = 2 66 → 53 HiGHS runs, N = 3 143 → 129)."""
 
