@@ -29,14 +29,13 @@ and, since the blocks are independent, the same taken block by block and summed 
 blocks (``v + Σ_b max_D min_j p_jb``, ``v + Σ_b max(p_jb, max_{D'≠D} min p_b)``), the larger
 of the two kept (planar N = 4: 157 → 146 LPs).
 
-The search branches on the open disjunction with the largest ``min_j p_j`` (the dearest),
-takes its children by increasing bound and solves a child only when its bound is below the
-incumbent; a block whose new rows already hold at the parent's optimum keeps the parent's
-block solution, and a child's remaining block solves stop once the blocks solved plus the
-others' cone bounds reach the incumbent. Until the first incumbent the children are pushed
-unsolved with their bounds (a dive: the drone at T = 80 finds its optimum in 6 LPs, against
-32 when every child is solved at its parent's expansion); afterwards each child is solved at
-its parent's expansion and pushed with its LP value, the cheapest popped first.
+The search branches on the open disjunction with the largest ``min_j p_j`` (the dearest) and
+pushes its children unsolved with their bounds, the cheapest popped first (depth first); a
+child is solved when popped if its bound is still below the incumbent (:data:`LAZY`). A block
+whose new rows already hold at the parent's optimum keeps the parent's block solution, and a
+child's block solves stop once the blocks solved plus the others' cone bounds reach the
+incumbent (the block with the largest penalty solved first). The drone at T = 80 finds its
+optimum in 6 LPs this way, against 32 when every child is solved at its parent's expansion.
 
 Measured against the search before these bounds (every child solved, farthest disjunction by
 Euclidean row distance, every row in the HiGHS model), same optima: planar N = 4 569 → ~156
@@ -377,7 +376,7 @@ def _search(nodes: LPNodes, inst: Problem1Instance, gap: float, deadline: float,
             changed = np.zeros(nodes.n_blocks, dtype=bool)
             changed[nodes.owners(rows[slack[rows] > 0.0])] = True
             block_low = (node.values + per_block[:, cuts[pick] + i]) if penalties else None
-            if LAZY is True or (LAZY == "dive" and best_u is None):
+            if LAZY:
                 children.append((low[i], child_mask, child_pending, None,
                                  (node, changed, block_low)))
                 continue
@@ -412,9 +411,10 @@ all (the same LPs at T = 80) at a fraction of the cost."""
 ORDER = True
 """Children by increasing cone bound (planar N = 4: 153 → 141 LPs; N = 3 mixed)."""
 
-LAZY = "dive"
-"""``"dive"``: children pushed unsolved until the first incumbent, then solved at their
-parent's expansion; ``True``/``False``: always / never unsolved (for comparisons)."""
+LAZY = True
+"""Children pushed unsolved with their cone bounds and solved when popped (``False``: solved
+at their parent's expansion, pushed with their LP values). Ten calls in a row: planar N = 3
+129 → 111 HiGHS runs per call, N = 4 222 → 224, the drone at T = 80 32 → 6 LPs."""
 
 DEAREST_FIRST = True
 BLOCKWISE = True
