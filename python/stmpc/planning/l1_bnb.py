@@ -38,7 +38,7 @@ incumbent (the block with the largest penalty solved first). The drone at T = 80
 optimum in 6 LPs this way, against 32 when every child is solved at its parent's expansion.
 
 Measured against the search before these bounds (every child solved, farthest disjunction by
-Euclidean row distance, every row in the HiGHS model), same optima: planar N = 4 569 → ~156
+Euclidean row distance, every row in the HiGHS model), same optima: planar N = 4 569 → ~148
 LPs, the drone at T = 80 163 → 6 (``scripts/bench.py --section planner``, L1 rows, against
 the SCIP path: the big-M MILP of :mod:`stmpc.planning.scip_adapter`, gap 1e-6).
 """
@@ -409,7 +409,8 @@ drone's alternatives have up to 68 rows, the cone bound of the two farthest is a
 all (the same LPs at T = 80) at a fraction of the cost."""
 
 ORDER = True
-"""Children by increasing cone bound (planar N = 4: 153 → 141 LPs; N = 3 mixed)."""
+"""Children by increasing cone bound (measured with children solved at their parent's
+expansion: planar N = 4 153 → 141 LPs; N = 3 mixed)."""
 
 LAZY = True
 """Children pushed unsolved with their cone bounds and solved when popped (``False``: solved
