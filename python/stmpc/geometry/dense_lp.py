@@ -78,10 +78,17 @@ def support_bounds(A: np.ndarray, b: np.ndarray, directions: np.ndarray, radius:
         support = np.flatnonzero(lam > 1e-9 * max(1.0, float(lam.max())))
         if len(support) == 0:
             continue
-        sol, *_ = np.linalg.lstsq(A[support].T, D[j], rcond=None)
+        AS = A[support]
+        if len(support) == n:  # a vertex: one square solve
+            try:
+                sol = np.linalg.solve(AS.T, D[j])
+            except np.linalg.LinAlgError:
+                sol, *_ = np.linalg.lstsq(AS.T, D[j], rcond=None)
+        else:
+            sol, *_ = np.linalg.lstsq(AS.T, D[j], rcond=None)
         if not np.all(sol >= 0.0):
             continue
-        residual = sol @ A[support] - D[j]
+        residual = sol @ AS - D[j]
         bounds[j] = float(sol @ b[support] + np.abs(residual) @ radius)
         ok[j] = bool(np.isfinite(bounds[j]))
     return bounds, ok

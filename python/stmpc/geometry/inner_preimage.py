@@ -57,7 +57,7 @@ default scaling a 126-row instance at n = 12 took 80 s and ended not optimal, un
 rule rather than HiGHS' dual steepest edge: at n = 12 every containment LP of the chain ends
 optimal (70 LPs, 39 s in all) where the default stalled on a quarter of them at the time limit
 (205 s, 18 pre-images left at ``Q₀``); the blend then certifies the 18 whose answers missed the
-check by 2–6e-7.
+check by 2–6e-7. Without presolve (same optima): 2.0× faster at n = 6 and 8, 2.9× at n = 12.
 """
 
 from __future__ import annotations
@@ -266,7 +266,9 @@ def _largest_scale(H0: np.ndarray, h0: np.ndarray, C: np.ndarray, D: np.ndarray,
     rows = [np.repeat(pi * n, n) + np.tile(np.arange(n), n_lam)]
     cols = [np.repeat(np.arange(n_lam), n)]
     vals = [H0[pj].reshape(-1)]
-    CM = (np.kron(C, np.eye(n)) @ basis.T)  # (r·n, k): (C M)_ic = CM[i·n + c] · μ
+    CM = np.kron(C, np.eye(n))  # (r·n, k): (C M)_ic = CM[i·n + c] · μ
+    if shape != "full":  # basis = I for a full map
+        CM = CM @ basis.T
     ri, ci = np.nonzero(CM)
     rows.append(ri)
     cols.append(i_M + ci)
@@ -300,9 +302,10 @@ def _largest_scale(H0: np.ndarray, h0: np.ndarray, C: np.ndarray, D: np.ndarray,
         lo[i_M:i_y] = 0.0
     cost = np.zeros(n_var)
     cost[i_M:i_y] = -basis @ np.eye(n).reshape(-1)  # trace
-    res = solve_sparse_lp(cost, M, row_lo, row_hi, lo, hi, scale=False, dantzig=True,
-                          time_limit=TIME_LIMIT)
-    if not res.ok:  # unscaled is faster but fails more often at 10+ states: once scaled
+    res = solve_sparse_lp(cost, M, row_lo, row_hi, lo, hi, presolve=False, scale=False,
+                          dantzig=True, time_limit=TIME_LIMIT)
+    if not res.ok:  # unscaled is faster but fails more often at 10+ states: once scaled,
+        # with presolve and HiGHS' default pricing
         res = solve_sparse_lp(cost, M, row_lo, row_hi, lo, hi, time_limit=TIME_LIMIT)
     if not res.ok:
         return None

@@ -419,7 +419,8 @@ it runs Clarkson's LP algorithm (:mod:`stmpc.geometry.redundancy`). Measured in
 ``docs/DESIGN.md`` ("Set representation at scale")."""
 
 
-def remove_redundancy(P: HPolytope, tol: float = TOL, method: str = "auto") -> HPolytope:
+def remove_redundancy(P: HPolytope, tol: float = TOL, method: str = "auto",
+                      ball: tuple[np.ndarray, float] | None = None) -> HPolytope:
     """An equivalent H-representation with unit rows and no redundant row.
 
     Zero rows are dropped (or make the result :meth:`HPolytope.empty`), rows are normalised and
@@ -436,6 +437,10 @@ def remove_redundancy(P: HPolytope, tol: float = TOL, method: str = "auto") -> H
       :data:`REDUNDANCY_VERTEX_DIM`, else ``"lp"``. A product of polytopes in coordinate
       blocks (every row in one block, :func:`stmpc.geometry.product.row_blocks`) is reduced
       block by block, each in its own dimension.
+
+    ``ball``: ``P``'s Chebyshev ball ``(centre, radius)`` (:func:`chebyshev_ball`) when the
+    caller has it already; the LP route then skips that LP (merging equal normals keeps the
+    set, so the ball stays valid).
     """
     n = P.dim
     A, b, empty = unit_rows(P, tol)
@@ -454,7 +459,7 @@ def remove_redundancy(P: HPolytope, tol: float = TOL, method: str = "auto") -> H
         if len(blocks) > 1:
             return product.reduce_blocks(A, b, blocks, lambda Q: remove_redundancy(Q, tol))
     if method == "lp" or (method == "auto" and P.vertices is None and n > REDUNDANCY_VERTEX_DIM):
-        return _redundancy_by_lp(A, b, tol)
+        return _redundancy_by_lp(A, b, tol, ball)
     V = P.vertices
     if V is None:
         points, rays, lines = cdd_adapter.h_to_v(A, b)
@@ -481,10 +486,13 @@ def remove_redundancy(P: HPolytope, tol: float = TOL, method: str = "auto") -> H
     return HPolytope(A[facet], b[facet], vertices=V)
 
 
-def _redundancy_by_lp(A: np.ndarray, b: np.ndarray, tol: float) -> HPolytope:
-    """``{A x ≤ b}`` (unit rows, distinct normals) without redundant rows, by Clarkson."""
+def _redundancy_by_lp(A: np.ndarray, b: np.ndarray, tol: float,
+                      ball: tuple[np.ndarray, float] | None = None) -> HPolytope:
+    """``{A x ≤ b}`` (unit rows, distinct normals) without redundant rows, by
+    :func:`stmpc.geometry.redundancy.nonredundant_rows` (``ball``: its Chebyshev ball, if
+    known)."""
     n = A.shape[1]
-    centre, radius = chebyshev_ball(HPolytope(A, b), tol)
+    centre, radius = chebyshev_ball(HPolytope(A, b), tol) if ball is None else ball
     if radius == -np.inf:
         return HPolytope.empty(n)
     if radius <= tol or not np.isfinite(radius):

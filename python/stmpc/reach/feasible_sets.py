@@ -194,6 +194,15 @@ def compute_feasible_sets(scenario, progress: Callable[[int], None] | None = Non
         return faults.guard("interior test", "no interior (dropped: inner)",
                             lambda: ops.has_interior(P), lambda: False)
 
+    def interior_ball(P: HPolytope):
+        """``None`` when ``P`` has no interior (:func:`interior`), else its Chebyshev ball
+        (for the redundancy removal that follows), or ``()`` when decided without one."""
+        if P.vertices is not None:
+            return () if interior(P) else None
+        ball = faults.guard("interior test", "no interior (dropped: inner)",
+                            lambda: ops.chebyshev_ball(P), lambda: (None, -np.inf))
+        return ball if ball[1] > ops.TOL else None
+
     def pre_image(S: HPolytope) -> HPolytope | None:
         nonlocal n_uncertified
         if inner:
@@ -251,10 +260,12 @@ def compute_feasible_sets(scenario, progress: Callable[[int], None] | None = Non
                         continue
                     for pre in successors:
                         candidate = ops.intersection(here, pre)
-                        if interior(candidate):
+                        ball = interior_ball(candidate)
+                        if ball is not None:
                             candidates.append(faults.guard(
                                 "redundancy removal", "unreduced polytope kept",
-                                lambda c=candidate: ops.remove_redundancy(c),
+                                lambda c=candidate, ball=ball: ops.remove_redundancy(
+                                    c, ball=ball or None),
                                 lambda c=candidate: c))
             computed[indices] = candidates
         # Monotone closure: whoever can complete I can complete any J ⊆ I.
