@@ -100,8 +100,8 @@ OBJECTIVE = "volume"
 TANGENTS = (0.25, 0.5, 0.7, 0.85, 1.0, 1.2, 1.5, 2.0, 3.0, 5.0)
 
 #: Seconds allowed to the Farkas LP; beyond, the fixed-input template ``Q₀`` is used (sound,
-#: smaller). A safety net: on the 12-state chain the LPs that converge take ≤ 2 s, and the
-#: few that ran 10–90 s all ended in a solve error anyway (then ``Q₀`` too).
+#: smaller). A safety net: on the 12-state chain every LP now ends optimal within ~0.5 s
+#: (Dantzig pricing, no presolve); with HiGHS' defaults a quarter of them ran into it.
 TIME_LIMIT = 5.0
 
 #: Rounds of cutting planes before giving up (then the fixed-input template is used).
