@@ -20,6 +20,24 @@ import numpy as np
 OPTIMAL = 1
 
 
+def _lp_solver(A: np.ndarray, b: np.ndarray, directions: np.ndarray):
+    """``(solve, A, b, D)``: the arrays as DAQP takes them and ``solve(d)``, DAQP's answer
+    ``(x, value, flag, info)`` to ``max d·x`` over ``{A x ≤ b}`` (``min −d·x``, ``H = 0``)."""
+    import daqp
+
+    A = np.ascontiguousarray(A, dtype=float)
+    b = np.ascontiguousarray(b, dtype=float).reshape(-1)
+    D = np.atleast_2d(np.asarray(directions, dtype=float))
+    H = np.zeros((D.shape[1], D.shape[1]))
+    lower = np.full(b.shape[0], -1e30)
+    sense = np.zeros(b.shape[0], dtype=np.int32)
+
+    def solve(d: np.ndarray):
+        return daqp.solve(H, np.ascontiguousarray(-d), A, b, lower, sense)
+
+    return solve, A, b, D
+
+
 def maximize_dense(A: np.ndarray, b: np.ndarray, directions: np.ndarray,
                    stop_above: np.ndarray | None = None
                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -28,20 +46,13 @@ def maximize_dense(A: np.ndarray, b: np.ndarray, directions: np.ndarray,
     which solves ended optimal ``(k,)`` (elsewhere the value is NaN). With ``stop_above``
     ``(k,)``, the solves stop after the first optimum above its threshold (the rest NaN, not
     optimal)."""
-    import daqp
-
-    A = np.ascontiguousarray(A, dtype=float)
-    b = np.ascontiguousarray(b, dtype=float).reshape(-1)
-    D = np.atleast_2d(np.asarray(directions, dtype=float))
+    solve, A, b, D = _lp_solver(A, b, directions)
     k, n = D.shape
     values = np.full(k, np.nan)
     X = np.full((k, n), np.nan)
     ok = np.zeros(k, dtype=bool)
-    H = np.zeros((n, n))
-    lower = np.full(b.shape[0], -1e30)
-    sense = np.zeros(b.shape[0], dtype=np.int32)
     for j in range(k):
-        x, _, flag, _ = daqp.solve(H, np.ascontiguousarray(-D[j]), A, b, lower, sense)
+        x, _, flag, _ = solve(D[j])
         if flag != OPTIMAL or not np.all(np.isfinite(x)):
             continue
         X[j], values[j], ok[j] = x, float(D[j] @ x), True
@@ -59,19 +70,12 @@ def support_bounds(A: np.ndarray, b: np.ndarray, directions: np.ndarray, radius:
     every feasible ``x`` (``r = λ_S A_S − d_k``, the rounding residual): a bound that does not
     depend on the solver's accuracy, only on ``radius`` bounding the coordinates (``(n,)``).
     Returns the bounds ``(k,)`` and which are certified ``(k,)`` (elsewhere ``+inf``)."""
-    import daqp
-
-    A = np.ascontiguousarray(A, dtype=float)
-    b = np.ascontiguousarray(b, dtype=float).reshape(-1)
-    D = np.atleast_2d(np.asarray(directions, dtype=float))
+    solve, A, b, D = _lp_solver(A, b, directions)
     k, n = D.shape
     bounds = np.full(k, np.inf)
     ok = np.zeros(k, dtype=bool)
-    H = np.zeros((n, n))
-    lower = np.full(b.shape[0], -1e30)
-    sense = np.zeros(b.shape[0], dtype=np.int32)
     for j in range(k):
-        _, _, flag, info = daqp.solve(H, np.ascontiguousarray(-D[j]), A, b, lower, sense)
+        _, _, flag, info = solve(D[j])
         lam = np.asarray(info.get("lam", ())) if isinstance(info, dict) else np.zeros(0)
         if flag != OPTIMAL or lam.shape != b.shape:
             continue

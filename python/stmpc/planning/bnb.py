@@ -355,14 +355,23 @@ def _search(solver: RowSwitchedQP | BlockQP, inst: Problem1Instance, A: np.ndarr
             children.append((child.value, child_mask, child_pending, child, None))
         children.sort(key=lambda c: -c[0])
         stack.extend(children)
+    return search_outcome(best, best_u, stack, timed_out, solver.solves, d)
+
+
+def search_outcome(best: float, best_u: np.ndarray | None, stack: list, timed_out: bool,
+                   solves: int, d: int) -> BnbOutcome:
+    """The outcome of a depth-first search that ended with incumbent ``(best, best_u)`` and the
+    unexplored ``stack`` (entries ``(bound, ...)``): "optimal", "infeasible", or at a time
+    limit "time_limit" with the relative gap to the lowest open bound ("no_solution" without
+    an incumbent). ``d``: the number of inputs."""
     if best_u is None:
         status = "no_solution" if timed_out else "infeasible"
-        return BnbOutcome(status, np.zeros(d), float("nan"), solver.solves, float("nan"))
+        return BnbOutcome(status, np.zeros(d), float("nan"), solves, float("nan"))
     if timed_out:
         low = min([best] + [entry[0] for entry in stack])
         rel = (best - low) / max(abs(best), 1e-12)
-        return BnbOutcome("time_limit", best_u, best, solver.solves, rel)
-    return BnbOutcome("optimal", best_u, best, solver.solves, 0.0)
+        return BnbOutcome("time_limit", best_u, best, solves, rel)
+    return BnbOutcome("optimal", best_u, best, solves, 0.0)
 
 
 BOUNDED = True

@@ -49,7 +49,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from stmpc.planning.bnb import BnbOutcome, _Checker, _distances, cached, remember
+from stmpc.planning.bnb import (
+    BnbOutcome,
+    _Checker,
+    _distances,
+    cached,
+    remember,
+    search_outcome,
+)
 from stmpc.planning.daqp_adapter import QPSolution
 from stmpc.planning.decomposed import components
 from stmpc.planning.highs_adapter import RowSwitchedLP
@@ -393,14 +400,7 @@ def _search(nodes: LPNodes, inst: Problem1Instance, gap: float, deadline: float,
             children.append((max(child.value, low[i]), child_mask, child_pending, child, None))
         children.sort(key=lambda c: -c[0])
         stack.extend(children)
-    if best_u is None:
-        status = "no_solution" if timed_out else "infeasible"
-        return BnbOutcome(status, np.zeros(d), float("nan"), nodes.solves, float("nan"))
-    if timed_out:
-        low = min([best] + [entry[0] for entry in stack])
-        rel = (best - low) / max(abs(best), 1e-12)
-        return BnbOutcome("time_limit", best_u, best, nodes.solves, rel)
-    return BnbOutcome("optimal", best_u, best, nodes.solves, 0.0)
+    return search_outcome(best, best_u, stack, timed_out, nodes.solves, d)
 
 
 KEEP = 2
