@@ -382,6 +382,9 @@ def bench_warm(args: argparse.Namespace) -> None:
     """Cold against warm-started (previous plan shifted) solves of in-loop instances."""
     from stmpc.planning import Planner, PlannerSettings
 
+    if args.loop_runs <= 0:
+        print("\nwarm starts in the loop: skipped (--loop-runs 0)")
+        return
     cases = [("drone", lambda: drone_horizon(20)), ("planar N=4", lambda: planar_subtasks(4))]
     if not args.quick:
         cases.append(("planar N=6", lambda: planar_subtasks(6)))
