@@ -184,6 +184,9 @@ def compute_feasible_sets(scenario, progress: Callable[[int], None] | None = Non
     else:
         limit = max_rows
     member_limit = MAX_MEMBERS if max_members is None else max_members
+    # the inner route's members carry no vertices: LPs even in 4-D (the coupled chain at n = 4:
+    # 1.03 → 0.51 s, same sets), the exact route keeps cdd's vertices up to 4-D
+    redundancy_method = "lp" if inner else "auto"
     reduced: list[float] = []
     faults = FaultLog()
     n_uncertified = 0
@@ -265,7 +268,7 @@ def compute_feasible_sets(scenario, progress: Callable[[int], None] | None = Non
                             candidates.append(faults.guard(
                                 "redundancy removal", "unreduced polytope kept",
                                 lambda c=candidate, ball=ball: ops.remove_redundancy(
-                                    c, ball=ball or None),
+                                    c, method=redundancy_method, ball=ball or None),
                                 lambda c=candidate: c))
             computed[indices] = candidates
         # Monotone closure: whoever can complete I can complete any J ⊆ I.
