@@ -449,21 +449,14 @@ def _certificate_bound(H0, h0, C, D, Mmap, y, G, beta, Lam, box) -> np.ndarray:
 
 def _box(P: HPolytope) -> tuple[np.ndarray, np.ndarray]:
     """Bounding box of ``P``, outer: each side a weak-duality bound from DAQP's multipliers
-    (:func:`stmpc.geometry.dense_lp.support_bounds`; the rounding residual bounded with twice
-    DAQP's own box plus one), HiGHS' optimum where that does not certify, padded by a
-    relative 1e-6; ``±inf`` where both fail (then nothing is certified)."""
+    (:func:`stmpc.geometry.dense_lp.box_bounds`), HiGHS' optimum where that does not certify,
+    padded by a relative 1e-6; ``±inf`` where both fail (then nothing is certified)."""
     n = P.dim
-    eye = np.eye(n)
-    directions = np.vstack([eye, -eye])
-    approx, _, ok = dense_lp.maximize_dense(P.A, P.b, directions)
-    if ok.all():
-        radius = 2.0 * np.maximum(np.abs(approx[:n]), np.abs(approx[n:])) + 1.0
-        values, ok = dense_lp.support_bounds(P.A, P.b, directions, radius)
-    else:
-        values = np.full(2 * n, np.inf)
+    values, ok = dense_lp.box_bounds(P.A, P.b)
     if not ok.all():
         rest = np.flatnonzero(~ok)
-        found, statuses = maximize_many(P.A, P.b, directions[rest])
+        eye = np.eye(n)
+        found, statuses = maximize_many(P.A, P.b, np.vstack([eye, -eye])[rest])
         found[np.array([st != "optimal" for st in statuses])] = np.inf
         values[rest] = found
     upper, lower = values[:n], -values[n:]
