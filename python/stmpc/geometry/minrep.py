@@ -4,9 +4,10 @@
 ``{x : A x ≤ b}`` it finds redundant (1) and keeps the others (0), with DAQP's own dense
 active-set machinery in C: ~60× faster than Clarkson's algorithm on HiGHS (one LP per row and
 per facet) on the coupled chain's polytopes (``docs/DESIGN.md`` §5a). It is a *proposal*
-here: :func:`stmpc.geometry.redundancy.nonredundant_rows` drops a proposed row only after a
-HiGHS LP over the kept rows certifies it (the same tolerance-aware certificate as Clarkson's
-algorithm), so a wrong proposal can only keep a row, never enlarge a set.
+here: :func:`stmpc.geometry.redundancy.nonredundant_rows` drops a proposed row only when its
+maximum over the kept rows is certified below its offset (the same tolerance-aware
+certificate as Clarkson's algorithm, by weak duality or a HiGHS LP), so a wrong proposal can
+only keep a row, never enlarge a set.
 """
 
 from __future__ import annotations

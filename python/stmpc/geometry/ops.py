@@ -309,7 +309,7 @@ def is_subset(inner: HPolytope, outer: HPolytope, tol: float = TOL, dense: bool 
         Ao, bo = Ao[~held], bo[~held]
         if Ao.shape[0] == 0:
             return True
-    if dense and inner.dim > 1:
+    if dense:
         from stmpc.geometry.dense_lp import maximize_dense
 
         values, _, ok = maximize_dense(inner.A, inner.b, Ao, stop_above=bo + tol)

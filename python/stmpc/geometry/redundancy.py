@@ -95,8 +95,8 @@ def box_redundant(A: np.ndarray, b: np.ndarray) -> np.ndarray:
     return (top <= b - DROP_MARGIN * (1.0 + np.abs(b))) & ~upper_row & ~lower_row
 
 
-#: How the rows to drop are found: ``"minrep"`` (DAQP proposes, one warm-started HiGHS LP per
-#: proposed row certifies; :func:`_certified_proposal`) or ``"clarkson"`` (:func:`_clarkson`).
+#: How the rows to drop are found: ``"minrep"`` (DAQP proposes, weak-duality bounds or HiGHS
+#: LPs certify; :func:`_certified_proposal`) or ``"clarkson"`` (:func:`_clarkson`).
 METHOD = "minrep"
 
 

@@ -197,14 +197,14 @@ def compute_feasible_sets(scenario, progress: Callable[[int], None] | None = Non
         return faults.guard("interior test", "no interior (dropped: inner)",
                             lambda: ops.has_interior(P), lambda: False)
 
-    def interior_ball(P: HPolytope):
-        """``None`` when ``P`` has no interior (:func:`interior`), else its Chebyshev ball
-        (for the redundancy removal that follows), or ``()`` when decided without one."""
+    def interior_ball(P: HPolytope) -> tuple[bool, tuple | None]:
+        """Whether ``P`` has interior (:func:`interior`), and its Chebyshev ball when that
+        took the LP (the redundancy removal that follows reuses it)."""
         if P.vertices is not None:
-            return () if interior(P) else None
+            return interior(P), None
         ball = faults.guard("interior test", "no interior (dropped: inner)",
                             lambda: ops.chebyshev_ball(P), lambda: (None, -np.inf))
-        return ball if ball[1] > ops.TOL else None
+        return ball[1] > ops.TOL, ball
 
     def pre_image(S: HPolytope) -> HPolytope | None:
         nonlocal n_uncertified
@@ -263,12 +263,12 @@ def compute_feasible_sets(scenario, progress: Callable[[int], None] | None = Non
                         continue
                     for pre in successors:
                         candidate = ops.intersection(here, pre)
-                        ball = interior_ball(candidate)
-                        if ball is not None:
+                        full, ball = interior_ball(candidate)
+                        if full:
                             candidates.append(faults.guard(
                                 "redundancy removal", "unreduced polytope kept",
                                 lambda c=candidate, ball=ball: ops.remove_redundancy(
-                                    c, method=redundancy_method, ball=ball or None),
+                                    c, method=redundancy_method, ball=ball),
                                 lambda c=candidate: c))
             computed[indices] = candidates
         # Monotone closure: whoever can complete I can complete any J ⊆ I.
