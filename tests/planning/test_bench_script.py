@@ -65,3 +65,22 @@ def test_baseline_revision_is_timed_on_the_same_instances(capsys):
     assert size == 20 and cpu["median"] > 0
     wall, base_cpu, nodes, cost = base
     assert abs(cost - 0.932803) < 1e-6 and nodes > 0 and wall > 0 and base_cpu > 0
+
+
+def test_proof_transfer_script_counts_the_certificates_that_still_prove(capsys):
+    spec = importlib.util.spec_from_file_location("proof_transfer",
+                                                  ROOT / "scripts" / "proof_transfer.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    assert module.main(["--subtasks", "2", "--runs", "1"]) == 0
+    out = capsys.readouterr().out
+    counts = {}
+    for line in out.splitlines():
+        if "still proved" in line:
+            kind = "infeasible" if "infeasible" in line else "bounded"
+            head, tail = line.split(":", 1)[1].split(", still proved at t':")
+            counts[kind] = (int(head), int(tail))
+    assert set(counts) == {"infeasible", "bounded"}
+    for total, proved in counts.values():
+        assert 0 < total and 0.9 * total <= proved <= total
+    assert "exit -1" in out
