@@ -108,3 +108,12 @@ def test_a_clip_without_its_vertices_does_not_break_the_cover_test(monkeypatch):
     halves = [HPolytope.box(-np.ones(3), [0.5, 2, 2]), HPolytope.box([0.5, -1, -1], 2 * np.ones(3))]
     assert cover.is_covered(P, halves)
     assert not cover.is_covered(P, halves[:1] + [HPolytope.box([0.6, -1, -1], 2 * np.ones(3))])
+
+
+def test_a_flat_remainder_is_no_gap():
+    """Near-parallel rows: subtracting the cells left a flat piece (5 vertices on a plane in
+    3-D, measure zero) that used to read as "not covered"; a remainder must have interior."""
+    check_cover("near_parallel", 3, 3)
+    cube = HPolytope.box(np.zeros(3), np.ones(3))
+    assert not cover._solid(ops.vertices(cube)[:, [0, 1]] @ np.eye(2, 3), 3, 1e-9)
+    assert cover._solid(ops.vertices(cube), 3, 1e-9)

@@ -126,3 +126,9 @@ def test_minkowski_sum_matches_the_exact_reference_many(name, kind, n, seed):
     for k in KINDS for n in (2, 3, 4) for s in range(2, 4) if not (f == "many_rows" and n > 2)])
 def test_robust_preimage_matches_the_exact_reference_many(name, kind, n, seed, singular):
     check_preimage(name, kind, n, seed, singular)
+
+
+def test_edges_of_only_ill_conditioned_simple_vertices():
+    """The graph check of an H-to-V answer whose simple vertices all have nearly parallel tight
+    rows (none well-conditioned enough to follow) crashed on an empty boolean index."""
+    check_preimage("near_parallel", "zonotope", 4, 3, False)

@@ -225,7 +225,7 @@ def _graph_closed(A: np.ndarray, b: np.ndarray, V: np.ndarray, eps: float) -> st
         pattern[k_idx, e_idx, hit] = True
         known = {row.tobytes() for row in np.packbits(tight, axis=1)}
         packed = np.packbits(pattern.reshape(-1, len(b)), axis=1)
-        found = np.array([row.tobytes() in known for row in packed])
+        found = np.array([row.tobytes() in known for row in packed], dtype=bool)
         X = (V[rows][:, None, :] + step[..., None] * E).reshape(-1, n)
         ends.append(X[~found])
         count[rows] = -1  # done

@@ -94,7 +94,10 @@ def _subtract(R: HPolytope, Q: _Member, tol: float) -> list[HPolytope]:
 
     Rows ``q_i·x ≤ h_i`` of ``Q`` that cut ``R`` are taken one at a time:
     ``R ∩ {q_1 ≥ h_1}``, ``R ∩ {q_1 ≤ h_1, q_2 ≥ h_2}``, … A piece is kept when it is thicker
-    than ``tol`` along ``q_i``; the running remainder stops as soon as it loses its interior.
+    than ``tol`` along ``q_i`` and its vertices spread by more than ``tol`` in every direction
+    (a flat piece, measure zero, can have many vertices: the earlier clips may have flattened
+    it along another direction); the running remainder stops as soon as it loses its interior
+    in the same sense.
     """
     VR = R.vertices
     if Q.empty:
@@ -114,14 +117,22 @@ def _subtract(R: HPolytope, Q: _Member, tol: float) -> list[HPolytope]:
         q, h = Q.A[i], Q.b[i]
         s = cur.vertices @ q - h
         if s.max() > tol:
-            pieces.append(_with_vertices(clip(cur, -q, -h, tol), tol))
+            piece = _with_vertices(clip(cur, -q, -h, tol), tol)
+            if _solid(piece.vertices, R.dim, tol):
+                pieces.append(piece)
         if s.min() >= -tol:  # nothing of the remainder is left below this facet
             return pieces
         if step + 1 < len(cutting):
             cur = _with_vertices(clip(cur, q, h, tol), tol)
-            if len(cur.vertices) <= R.dim:  # no interior left
+            if not _solid(cur.vertices, R.dim, tol):  # no interior left
                 return pieces
     return pieces
+
+
+def _solid(V: np.ndarray, n: int, tol: float) -> bool:
+    """Whether the points ``V`` spread by more than ``tol`` along ``n`` principal directions
+    (their hull has interior in ``R^n``)."""
+    return len(V) > n and affine_frame(V, tol)[1].shape[1] == n
 
 
 def _prepare(P: HPolytope, union: Sequence[HPolytope], tol: float):
