@@ -99,7 +99,7 @@ def main(argv: list[str] | None = None) -> int:
 
         def solve(self, row_upper, warm=None, bound=np.inf):
             sol = self.qp.solve(row_upper, warm, bound)
-            log.append((np.isfinite(row_upper), sol.status, sol.value, bound))
+            log.append((np.isfinite(row_upper), sol.status))
             return sol
 
     def logged_workspace(inst, H):
@@ -131,7 +131,7 @@ def main(argv: list[str] | None = None) -> int:
                 limit = optimum - 1e-9 * abs(optimum)
                 index = {k: i for i, k in enumerate(keys)}
                 beta, p_beta, d0 = inst.beta, p_inst.beta, p_inst.n_vars
-                for mask, status, _, _ in p_log:
+                for mask, status in p_log:
                     if status == 1:
                         continue
                     counts["stopped"] += 1

@@ -115,5 +115,5 @@ def test_a_flat_remainder_is_no_gap():
     3-D, measure zero) that used to read as "not covered"; a remainder must have interior."""
     check_cover("near_parallel", 3, 3)
     cube = HPolytope.box(np.zeros(3), np.ones(3))
-    assert not cover._solid(ops.vertices(cube)[:, [0, 1]] @ np.eye(2, 3), 3, 1e-9)
-    assert cover._solid(ops.vertices(cube), 3, 1e-9)
+    assert not ops.spans_space(ops.vertices(cube)[:, [0, 1]] @ np.eye(2, 3), 3, 1e-9)
+    assert ops.spans_space(ops.vertices(cube), 3, 1e-9)

@@ -8,11 +8,16 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def load_bench():
-    spec = importlib.util.spec_from_file_location("script_bench", ROOT / "scripts" / "bench.py")
+def load_script(name: str):
+    spec = importlib.util.spec_from_file_location(f"script_{name}",
+                                                  ROOT / "scripts" / f"{name}.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
+
+
+def load_bench():
+    return load_script("bench")
 
 
 def test_planner_section_prints_medians_costs_and_ratio(capsys):
@@ -68,10 +73,7 @@ def test_baseline_revision_is_timed_on_the_same_instances(capsys):
 
 
 def test_proof_transfer_script_counts_the_certificates_that_still_prove(capsys):
-    spec = importlib.util.spec_from_file_location("proof_transfer",
-                                                  ROOT / "scripts" / "proof_transfer.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    module = load_script("proof_transfer")
     assert module.main(["--subtasks", "2", "--runs", "1"]) == 0
     out = capsys.readouterr().out
     counts = {}

@@ -28,6 +28,7 @@ from stmpc.geometry.ops import (
     contains_point,
     intersection,
     remove_redundancy,
+    spans_space,
     unit_rows,
     vertices,
 )
@@ -118,21 +119,15 @@ def _subtract(R: HPolytope, Q: _Member, tol: float) -> list[HPolytope]:
         s = cur.vertices @ q - h
         if s.max() > tol:
             piece = _with_vertices(clip(cur, -q, -h, tol), tol)
-            if _solid(piece.vertices, R.dim, tol):
+            if spans_space(piece.vertices, R.dim, tol):
                 pieces.append(piece)
         if s.min() >= -tol:  # nothing of the remainder is left below this facet
             return pieces
         if step + 1 < len(cutting):
             cur = _with_vertices(clip(cur, q, h, tol), tol)
-            if not _solid(cur.vertices, R.dim, tol):  # no interior left
+            if not spans_space(cur.vertices, R.dim, tol):  # no interior left
                 return pieces
     return pieces
-
-
-def _solid(V: np.ndarray, n: int, tol: float) -> bool:
-    """Whether the points ``V`` spread by more than ``tol`` along ``n`` principal directions
-    (their hull has interior in ``R^n``)."""
-    return len(V) > n and affine_frame(V, tol)[1].shape[1] == n
 
 
 def _prepare(P: HPolytope, union: Sequence[HPolytope], tol: float):
@@ -236,7 +231,7 @@ def union_difference(P: HPolytope, union: Sequence[HPolytope], tol: float = TOL
     """``closure(P \\ ∪_j Q_j)`` as full-dimensional pieces (see :func:`difference`)."""
     V = vertices(P, tol)
     n = P.dim
-    if len(V) <= n or affine_frame(V, tol)[1].shape[1] < n:
+    if not spans_space(V, n, tol):
         return []
     full = remove_redundancy(P if P.vertices is not None else HPolytope(P.A, P.b, vertices=V),
                              tol)

@@ -119,6 +119,12 @@ def affine_frame(V: np.ndarray, tol: float = TOL) -> tuple[np.ndarray, np.ndarra
     return x0, Wt[widths > tol].T
 
 
+def spans_space(V: np.ndarray, n: int, tol: float = TOL) -> bool:
+    """Whether the points ``V`` ``(k, n)`` spread by more than ``tol`` along ``n`` principal
+    directions (:func:`affine_frame`): their hull has interior in ``R^n``."""
+    return len(V) > n and affine_frame(V, tol)[1].shape[1] == n
+
+
 # ---------------------------------------------------------------------------------------------
 # LP-based queries
 
@@ -206,8 +212,7 @@ def overlap_certificate(P: HPolytope, Q: HPolytope, tol: float = TOL) -> bool | 
         slack = V @ A.T - b
         if np.any(slack.min(axis=0) >= -tol):
             return False
-        if len(V) > X.dim and np.any(slack.max(axis=1) < -tol) and \
-                affine_frame(V, tol)[1].shape[1] == X.dim:
+        if np.any(slack.max(axis=1) < -tol) and spans_space(V, X.dim, tol):
             return True
     return None
 
